@@ -1,0 +1,21 @@
+from setuptools import find_packages, setup
+
+package_name = "stvtol_common"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
+        (f"share/{package_name}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="stvtol team",
+    maintainer_email="stvtol@example.com",
+    description="Shared ROS glue for the stvtol nodes",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={"console_scripts": []},
+)

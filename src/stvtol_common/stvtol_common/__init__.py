@@ -1,0 +1,1 @@
+"""Shared ROS glue for the stvtol nodes (QoS, tick stamps, frames, parameters, entry points)."""

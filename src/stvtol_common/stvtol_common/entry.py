@@ -1,0 +1,75 @@
+"""Entry point shared by every node executable (``ros2 run <pkg> <exe> --ros-args …``).
+
+Keeps DDS on loopback unless the caller says otherwise, lets rclpy parse ``--ros-args``, spins
+the node on the chosen executor and turns the outcome into an exit status: 0 when the node
+finished its run, 1 with the reason on stderr when it failed (bad parameters included), 130 on
+Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_INTERRUPTED = 130
+
+
+class RunFinished(Exception):  # noqa: N818 - a control-flow signal, not an error
+    """Raised inside a callback when the node's run is over (``status`` 0 = success)."""
+
+    def __init__(self, reason: str, status: int = EXIT_OK) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.status = status
+
+
+def run_node(
+    make_node: Callable[[], object],
+    argv: Sequence[str] | None = None,
+    executor_kind: str = "single",
+) -> int:
+    """Initialise rclpy with ``argv``, build the node, spin it, and return the exit status.
+
+    ``make_node`` is called after ``rclpy.init`` and may raise ``ValueError`` (bad parameters):
+    the message is printed as ``error: …`` and the status is 1. A callback that raises
+    :class:`RunFinished` ends the spin with that status.
+    """
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    args = list(sys.argv if argv is None else argv)
+    rclpy.init(args=args)
+    node = None
+    status = EXIT_OK
+    try:
+        node = make_node()
+        if executor_kind == "events":
+            from rclpy.experimental import EventsExecutor
+
+            executor = EventsExecutor()
+        else:
+            executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except RunFinished as finished:
+        status = finished.status
+        stream = sys.stdout if status == EXIT_OK else sys.stderr
+        print(("" if status == EXIT_OK else "error: ") + finished.reason, file=stream, flush=True)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        status = EXIT_INTERRUPTED
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        status = EXIT_FAILURE
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if callable(close):
+                close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return status
