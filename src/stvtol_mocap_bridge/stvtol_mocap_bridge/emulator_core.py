@@ -1,0 +1,172 @@
+"""Mocap emulator: what a motion-capture system would report of the true pose (batch-ready).
+
+Timing, in control ticks of the lockstep clock (DESIGN.md §4): the system *captures* at the
+ticks k with k mod ``rate_divisor`` = 0 (rate = control rate / divisor) and *delivers* each
+capture ``latency_ticks`` later — at tick k the sample of tick k − n is released, stamped with
+its capture time t_{k−n} (every stamp is the sample time, DESIGN.md §3).
+
+Measurement model per capture, per batch row b, in NED/FRD then converted to the mocap
+convention (``mocap_frames.ned_to_mocap``):
+
+    p_meas = p_true + σ_p·n_p + o·u_o                n_p ~ N(0, I₃), o = outlier magnitude
+    q_meas = q_true ⊗ Exp(σ_θ·n_θ)                   n_θ ~ N(0, I₃), body-side attitude noise
+
+where o·u_o (u_o a random unit vector) is applied only on outlier captures — a marker swap or a
+ghost body, a jump no vehicle can make. Outliers happen with probability ``outlier_probability``
+per capture and at the first capture at or after each ``outlier_times_s`` entry. Captures are
+dropped (never delivered) with probability ``dropout_probability`` and inside every scheduled
+window ``[start, end)`` of ``dropout_windows_s``.
+
+Randomness: one ``numpy.random.Generator`` per batch row, seeded from that row's seed; every
+capture consumes the same fixed number of variates from each row's generator (9 normals,
+2 uniforms) whatever happens, so row i of a batch is exactly the run of seed i alone.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from stvtol_mocap_bridge.mocap_frames import MocapFrame, ned_to_mocap
+
+NANOSECONDS_PER_SECOND = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class EmulatorConfig:
+    """Settings of :class:`MocapEmulator` (units in the names; README has the table)."""
+
+    frame: MocapFrame = MocapFrame.ENU
+    rate_divisor: int = 1
+    latency_ticks: int = 0
+    position_noise_m: float = 0.001
+    attitude_noise_rad: float = 0.002
+    dropout_probability: float = 0.0
+    dropout_windows_s: tuple[tuple[float, float], ...] = ()
+    outlier_probability: float = 0.0
+    outlier_times_s: tuple[float, ...] = ()
+    outlier_magnitude_m: float = 0.3
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "frame", MocapFrame(self.frame))
+        object.__setattr__(
+            self, "dropout_windows_s",
+            tuple((float(a), float(b)) for a, b in self.dropout_windows_s))
+        object.__setattr__(self, "outlier_times_s", tuple(sorted(map(float,
+                                                                     self.outlier_times_s))))
+        if self.rate_divisor < 1:
+            raise ValueError(f"emulator setting 'rate_divisor' = {self.rate_divisor} must be >= 1")
+        if self.latency_ticks < 0:
+            raise ValueError(
+                f"emulator setting 'latency_ticks' = {self.latency_ticks} must be >= 0")
+        for name in ("position_noise_m", "attitude_noise_rad", "outlier_magnitude_m"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"emulator setting '{name}' = {value} must be finite and >= 0")
+        for name in ("dropout_probability", "outlier_probability"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ValueError(f"emulator setting '{name}' = {value} must be in [0, 1]")
+        for start, end in self.dropout_windows_s:
+            if not (np.isfinite(start) and np.isfinite(end) and end >= start):
+                raise ValueError(
+                    f"emulator setting 'dropout_windows_s' has window [{start}, {end}): "
+                    "need finite start <= end")
+
+
+def dropout_windows_from_flat(values: Sequence[float]) -> tuple[tuple[float, float], ...]:
+    """[s0, e0, s1, e1, …] → ((s0, e0), …); zero-length windows (s = e) are dropped.
+
+    Raises ``ValueError`` for an odd count. (ROS parameters cannot hold nested lists.)
+    """
+    flat = [float(v) for v in values]
+    if len(flat) % 2:
+        raise ValueError(
+            f"dropout_windows_s needs pairs [start, end, …], got {len(flat)} values: {flat}")
+    return tuple((flat[i], flat[i + 1]) for i in range(0, len(flat), 2)
+                 if flat[i + 1] != flat[i])
+
+
+@dataclass(frozen=True)
+class MocapSample:
+    """One delivered capture for every batch row (positions/quaternions in the mocap frame)."""
+
+    capture_tick: int
+    stamp_ns: int
+    position: NDArray[np.float64]  # (B, 3) [m]
+    quaternion_xyzw: NDArray[np.float64]  # (B, 4), rigid body → mocap world
+    delivered: NDArray[np.bool_]  # (B,) False where the capture was dropped
+    outlier: NDArray[np.bool_]  # (B,) True where an outlier was injected
+
+
+class MocapEmulator:
+    """Delay line + noise/dropout/outlier model over a batch of runs (module docstring)."""
+
+    def __init__(self, config: EmulatorConfig, seeds: int | Sequence[int]) -> None:
+        self.config = config
+        seed_list = [int(seeds)] if np.isscalar(seeds) else [int(s) for s in seeds]
+        if not seed_list:
+            raise ValueError("MocapEmulator needs at least one seed")
+        self.generators = [np.random.default_rng(seed) for seed in seed_list]
+        self._pending: deque[MocapSample] = deque()
+        self._next_outlier = 0
+        self.captures = 0
+
+    @property
+    def batch_size(self) -> int:
+        """Number of runs B."""
+        return len(self.generators)
+
+    def step(
+        self, tick: int, stamp_ns: int, position_ned: ArrayLike, quaternion_frd_ned: ArrayLike
+    ) -> list[MocapSample]:
+        """Feed the true pose of tick ``tick`` (shapes (B, 3)/(B, 4) or (3,)/(4,)).
+
+        Returns the samples released at this tick (captured ``latency_ticks`` earlier), oldest
+        first; usually zero or one.
+        """
+        config = self.config
+        if tick % config.rate_divisor == 0:
+            self._pending.append(self._capture(tick, stamp_ns, position_ned, quaternion_frd_ned))
+        released = []
+        while self._pending and self._pending[0].capture_tick + config.latency_ticks <= tick:
+            released.append(self._pending.popleft())
+        return released
+
+    def _capture(
+        self, tick: int, stamp_ns: int, position_ned: ArrayLike, quaternion_frd_ned: ArrayLike
+    ) -> MocapSample:
+        config = self.config
+        batch = self.batch_size
+        position = np.broadcast_to(np.asarray(position_ned, dtype=float), (batch, 3))
+        quaternion = np.broadcast_to(np.asarray(quaternion_frd_ned, dtype=float), (batch, 4))
+        normals = np.stack([g.standard_normal(9) for g in self.generators])  # (B, 9)
+        uniforms = np.stack([g.random(2) for g in self.generators])  # (B, 2)
+        self.captures += 1
+
+        time_s = stamp_ns / NANOSECONDS_PER_SECOND
+        scheduled_drop = any(start <= time_s < end for start, end in config.dropout_windows_s)
+        delivered = ~(uniforms[:, 0] < config.dropout_probability) & (not scheduled_drop)
+        scheduled_outlier = False
+        times = config.outlier_times_s
+        while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
+            scheduled_outlier = True
+            self._next_outlier += 1
+        outlier = (uniforms[:, 1] < config.outlier_probability) | scheduled_outlier
+
+        direction = normals[:, 6:9] / np.linalg.norm(normals[:, 6:9], axis=1, keepdims=True)
+        noisy_position = (position + config.position_noise_m * normals[:, 0:3]
+                          + np.where(outlier[:, None], config.outlier_magnitude_m * direction, 0.0))
+        noisy_attitude = (Rotation.from_quat(quaternion)
+                          * Rotation.from_rotvec(config.attitude_noise_rad * normals[:, 3:6]))
+        position_mocap, quaternion_mocap = ned_to_mocap(
+            noisy_position, noisy_attitude.as_quat(), config.frame)
+        return MocapSample(
+            capture_tick=int(tick), stamp_ns=int(stamp_ns), position=position_mocap,
+            quaternion_xyzw=quaternion_mocap, delivered=delivered, outlier=outlier,
+        )
