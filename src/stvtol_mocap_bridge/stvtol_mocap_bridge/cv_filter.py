@@ -1,9 +1,9 @@
 """Constant-velocity Kalman filter (white-noise acceleration model), batch-ready.
 
-Per axis the state is s = (value, rate) with the continuous model ṡ = [[0, 1], [0, 0]] s + [0, 1]ᵀ a,
-a white acceleration of power spectral density q [unit²/s³]. The exact discretisation over Δt
-(Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking and Navigation*,
-§6.2.2) is
+Per axis the state is s = (value, rate) with the continuous model
+ṡ = [[0, 1], [0, 0]] s + [0, 1]ᵀ a, a white acceleration of power spectral density
+q [unit²/s³]. The exact discretisation over Δt (Bar-Shalom, Li & Kirubarajan, *Estimation
+with Applications to Tracking and Navigation*, §6.2.2) is
 
     F = [[1, Δt], [0, 1]],    Q = q · [[Δt³/3, Δt²/2], [Δt²/2, Δt]],
 

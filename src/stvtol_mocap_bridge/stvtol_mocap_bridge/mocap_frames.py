@@ -26,14 +26,14 @@ direction, NED x); see the package README.
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 
-class MocapFrame(str, Enum):
+class MocapFrame(StrEnum):
     """Frame convention of a mocap driver's ``PoseStamped``."""
 
     ENU = "enu"

@@ -30,7 +30,7 @@ correction (δθ, ω) ← K r, injection q ← q⁻ ⊗ Exp(δθ). The twist is 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,7 +42,7 @@ from stvtol_mocap_bridge.mocap_frames import MocapFrame, mocap_to_ned
 NANOSECONDS_PER_SECOND = 1_000_000_000
 
 
-class Verdict(str, Enum):
+class Verdict(StrEnum):
     """What happened to one mocap sample."""
 
     ACCEPTED = "accepted"

@@ -18,10 +18,10 @@ latency = arrival time − stamp per accepted sample, mean and maximum over the 
 from __future__ import annotations
 
 from collections import deque
-from enum import Enum
+from enum import StrEnum
 
 
-class StreamState(str, Enum):
+class StreamState(StrEnum):
     """Freshness of the stream."""
 
     OK = "OK"
