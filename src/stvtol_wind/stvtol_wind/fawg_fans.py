@@ -1,0 +1,34 @@
+"""Per-fan first-order spin-up (DESIGN.md §6 (2)).
+
+Each fan's outlet speed U [m/s] follows its commanded speed U_cmd = duty·U_max with a
+first-order lag τ: U̇ = (U_cmd − U)/τ. The command is held constant between 10 Hz updates, so
+the exact solution over a step Δt is U ← U_cmd + (U − U_cmd)·exp(−Δt/τ) (τ = 0: no lag).
+Assumed τ = 0.3 s (small brushless fans spin up in a few tenths of a second; the paper gives
+no value); the same τ for spin-up and spin-down.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from stvtol_wind.checks import non_negative
+
+
+class FanSpinUp:
+    """Outlet speeds of ``shape`` fans (e.g. batch + (R, C)), starting at rest."""
+
+    def __init__(self, shape: tuple[int, ...], time_constant: float) -> None:
+        self.time_constant = non_negative("spin_up_time_constant", time_constant)
+        self.speeds = np.zeros(shape)
+
+    def step(self, commanded_speeds: ArrayLike, dt: float) -> NDArray[np.float64]:
+        """Advance by Δt [s] ≥ 0 towards ``commanded_speeds`` [m/s]; return the speeds."""
+        dt = non_negative("dt", dt)
+        target = np.broadcast_to(np.asarray(commanded_speeds, dtype=float), self.speeds.shape)
+        if self.time_constant == 0.0:
+            self.speeds = target.copy()
+        else:
+            decay = np.exp(-dt / self.time_constant)
+            self.speeds = target + (self.speeds - target) * decay
+        return self.speeds
