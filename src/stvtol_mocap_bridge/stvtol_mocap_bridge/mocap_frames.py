@@ -27,6 +27,7 @@ direction, NED x); see the package README.
 from __future__ import annotations
 
 from enum import StrEnum
+from functools import cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,7 +51,11 @@ ZUP_FROM_YUP = Rotation.from_matrix([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.
 
 def world_and_body_rotations(frame: MocapFrame | str) -> tuple[Rotation, Rotation]:
     """(W, B) = (R_{N←W_m}, R_{B_m←F}) for a mocap convention (module docstring)."""
-    convention = MocapFrame(frame)
+    return _world_and_body(MocapFrame(frame))
+
+
+@cache
+def _world_and_body(convention: MocapFrame) -> tuple[Rotation, Rotation]:
     if convention is MocapFrame.ENU:
         return NED_FROM_ENU, FLU_FROM_FRD
     return NED_FROM_ENU * ZUP_FROM_YUP, ZUP_FROM_YUP.inv() * FLU_FROM_FRD
