@@ -29,10 +29,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from stvtol_common.entry import run_node
 from stvtol_common.frames import BASE_LINK_FRD, MAP_NED
-from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
+from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import nanoseconds_to_stamp, stamp_to_nanoseconds
 
+from stvtol_mocap_bridge.node_params import declare_checked
 from stvtol_mocap_bridge.pose_estimator import (
     EstimatorConfig,
     MocapPoseEstimator,
@@ -137,7 +138,7 @@ class MocapBridgeNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        self._values = declare(self, BRIDGE_PARAMS)
+        self._values = declare_checked(self, BRIDGE_PARAMS)
         reason = _check_cross_rules(self._values)
         if reason is not None:
             raise ParameterError(f"{self.get_name()}: invalid parameters: {reason}")
@@ -190,6 +191,11 @@ class MocapBridgeNode(Node):
             self.health.stale_timeout_ns = round(self._values["stale_timeout_s"] * 1e9)
 
     # ---- time -------------------------------------------------------------------------
+    @property
+    def clock_ns(self) -> int | None:
+        """Newest ``/clock`` time processed [ns] (``None`` before the first / without sim time)."""
+        return self._last_clock_ns
+
     def _now_ns(self) -> int:
         if self._use_sim_time and self._last_clock_ns is not None:
             return self._last_clock_ns

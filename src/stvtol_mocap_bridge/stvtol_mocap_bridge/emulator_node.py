@@ -18,7 +18,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from stvtol_common.entry import run_node
-from stvtol_common.params import ParameterError, ParamSpec, declare
+from stvtol_common.params import ParameterError, ParamSpec
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock, nanoseconds_to_stamp, stamp_to_nanoseconds
 
@@ -27,6 +27,7 @@ from stvtol_mocap_bridge.emulator_core import (
     MocapEmulator,
     dropout_windows_from_flat,
 )
+from stvtol_mocap_bridge.node_params import declare_checked
 
 NODE_NAME = "mocap_emulator"
 
@@ -73,7 +74,7 @@ class MocapEmulatorNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        values = declare(self, EMULATOR_PARAMS)
+        values = declare_checked(self, EMULATOR_PARAMS)
         try:
             config = EmulatorConfig(
                 frame=values["mocap_frame"],
@@ -93,7 +94,7 @@ class MocapEmulatorNode(Node):
         self.clock = TickClock(values["control_rate_hz"])
         self.frame_id = str(values["frame_id"])
         self.pose_topic = values["pose_topic"] or f"/mocap/{values['body_name']}/pose"
-        self._last_tick: int | None = None
+        self.last_tick: int | None = None
         self.published = 0
         self.dropped = 0
         self.outliers = 0
@@ -121,8 +122,8 @@ class MocapEmulatorNode(Node):
         if tick is None:
             self._skip(f"stamp {stamp_ns} ns is not on the {self.clock.rate_hz} Hz tick grid")
             return
-        if self._last_tick is not None and tick <= self._last_tick:
-            self._skip(f"tick {tick} is not after the last tick {self._last_tick}")
+        if self.last_tick is not None and tick <= self.last_tick:
+            self._skip(f"tick {tick} is not after the last tick {self.last_tick}")
             return
         p = msg.pose.pose.position
         o = msg.pose.pose.orientation
@@ -132,7 +133,7 @@ class MocapEmulatorNode(Node):
                 and np.linalg.norm(quaternion) > 0.0):
             self._skip(f"tick {tick}: NaN/Inf or zero quaternion in the pose")
             return
-        self._last_tick = tick
+        self.last_tick = tick
         for sample in self.emulator.step(tick, stamp_ns, position, quaternion / np.linalg.norm(
                 quaternion)):
             self.outliers += int(sample.outlier[0] and sample.delivered[0])
