@@ -32,6 +32,7 @@ from stvtol_wind.checks import finite, non_negative, positive
 from stvtol_wind.mil8785c import low_altitude_scales
 from stvtol_wind.noise import RowNormals
 from stvtol_wind.shaping_filters import FIRST_ORDER, SECOND_ORDER, NormalisedFilter
+from stvtol_wind.small_linalg import matvec
 
 DRYDEN = "dryden"
 SHAPING_CHOICES = (DRYDEN, FIRST_ORDER)
@@ -101,7 +102,7 @@ class DrydenWind:
         for channel_filter in self._filters:
             factor = channel_filter.stationary_factor()
             xi = self._noise.draw(channel_filter.state_size)
-            self._states.append(xi @ factor.T)
+            self._states.append(matvec(factor, xi))
         self._scales = low_altitude_scales(
             np.broadcast_to(np.asarray(altitude_m, dtype=float), self.batch_shape),
             parameters.wind_speed_20ft,
@@ -117,7 +118,10 @@ class DrydenWind:
     def turbulence(self) -> NDArray[np.float64]:
         """Current (u, v, w) turbulence along the mean-wind axes [m/s], ``batch + (3,)``."""
         normalised = np.stack(
-            [(state @ f.C.T)[..., 0] for state, f in zip(self._states, self._filters, strict=True)],
+            [
+                matvec(f.C, state)[..., 0]
+                for state, f in zip(self._states, self._filters, strict=True)
+            ],
             axis=-1,
         )
         return self._scales.sigmas * normalised
@@ -126,7 +130,7 @@ class DrydenWind:
     def value(self) -> NDArray[np.float64]:
         """Current total wind in NED [m/s] (mean + rotated turbulence), ``batch + (3,)``."""
         axes = self.parameters.turbulence_axes()
-        return self.parameters.mean_wind_ned() + self.turbulence @ axes.T
+        return self.parameters.mean_wind_ned() + matvec(axes, self.turbulence)
 
     def airspeed_for(self, vehicle_velocity_ned: ArrayLike) -> NDArray[np.float64]:
         """V = max(‖v_vehicle − W_mean‖, V_min) [m/s] for NED velocities ``batch + (3,)``."""
@@ -155,10 +159,7 @@ class DrydenWind:
             transition, noise_factor = channel_filter.discretise(distance / lengths[..., index])
             xi = self._noise.draw(channel_filter.state_size)
             state = self._states[index]
-            self._states[index] = (
-                np.einsum("...ij,...j->...i", transition, state)
-                + np.einsum("...ij,...j->...i", noise_factor, xi)
-            )
+            self._states[index] = matvec(transition, state) + matvec(noise_factor, xi)
         return self.value
 
     def step_at(

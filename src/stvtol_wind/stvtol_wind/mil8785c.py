@@ -68,18 +68,21 @@ def low_altitude_scales(altitude_m: ArrayLike, wind_speed_20ft: ArrayLike) -> Tu
     if not np.all(np.isfinite(altitude)):
         raise ValueError(f"altitude = {altitude_m!r} m must be finite")
     w20 = array_non_negative("wind_speed_20ft", wind_speed_20ft)
-    h_ft = clamp_altitude_ft(altitude / FEET_TO_METRES)
+    shape = np.broadcast_shapes(altitude.shape, w20.shape)
+    # Computed on flat 1-D arrays: numpy's scalar and array power kernels can differ in the
+    # last bit, and a batch row must equal the same inputs alone.
+    h_ft = clamp_altitude_ft(np.broadcast_to(altitude, shape).reshape(-1) / FEET_TO_METRES)
     base = 0.177 + 0.000823 * h_ft
-    sigma_w = 0.1 * w20 * np.ones_like(h_ft)
-    sigma_uv = sigma_w / base**0.4
+    sigma_w = 0.1 * np.broadcast_to(w20, shape).reshape(-1)
+    sigma_uv = sigma_w / np.power(base, 0.4)
     length_w = h_ft * FEET_TO_METRES
-    length_uv = h_ft / base**1.2 * FEET_TO_METRES
+    length_uv = h_ft / np.power(base, 1.2) * FEET_TO_METRES
     return TurbulenceScales(
-        sigma_u=sigma_uv,
-        sigma_v=sigma_uv.copy(),
-        sigma_w=sigma_w,
-        length_u=length_uv,
-        length_v=length_uv.copy(),
-        length_w=length_w,
-        altitude_used_m=h_ft * FEET_TO_METRES,
+        sigma_u=sigma_uv.reshape(shape),
+        sigma_v=sigma_uv.copy().reshape(shape),
+        sigma_w=sigma_w.reshape(shape),
+        length_u=length_uv.reshape(shape),
+        length_v=length_uv.copy().reshape(shape),
+        length_w=length_w.reshape(shape),
+        altitude_used_m=(h_ft * FEET_TO_METRES).reshape(shape),
     )

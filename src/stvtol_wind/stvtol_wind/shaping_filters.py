@@ -34,6 +34,8 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_wind.small_linalg import matmul
+
 SQRT3 = np.sqrt(3.0)
 FIRST_ORDER = "first_order"
 SECOND_ORDER = "second_order"
@@ -125,7 +127,7 @@ class NormalisedFilter:
         block[n:, n:] = self.A.T
         exponential = scipy.linalg.expm(r_array[..., None, None] * block)
         transition = np.swapaxes(exponential[..., n:, n:], -1, -2)
-        covariance = transition @ exponential[..., :n, n:]
+        covariance = matmul(transition, exponential[..., :n, n:])
         covariance = 0.5 * (covariance + np.swapaxes(covariance, -1, -2))
         result = (transition, _psd_sqrt(covariance))
         self._cache_r = r_array.copy()
