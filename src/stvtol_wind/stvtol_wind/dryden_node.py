@@ -227,6 +227,11 @@ class DrydenNode(Node):
             )
 
     @property
+    def fault_counts(self) -> dict[str, int]:
+        """Input-fault counters (also on the status topic)."""
+        return dict(self._faults.counts)
+
+    @property
     def samples_published(self) -> int:
         """Number of distinct samples published so far."""
         return self._samples

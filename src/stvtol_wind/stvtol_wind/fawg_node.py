@@ -249,6 +249,11 @@ class FawgNode(Node):
             self._status_publisher.publish(self._faults.status(extra))
 
     @property
+    def fault_counts(self) -> dict[str, int]:
+        """Input-fault counters (also on the status topic)."""
+        return dict(self._faults.counts)
+
+    @property
     def commands_published(self) -> int:
         """Number of fan commands published so far."""
         return self._commands_published
