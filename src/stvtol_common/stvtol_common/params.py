@@ -7,6 +7,7 @@ runtime change with the reason when it violates a spec or the node's own check.
 
 from __future__ import annotations
 
+import array
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -37,6 +38,8 @@ class ParamSpec:
     maximum: float | int | None = None
     choices: Sequence[Any] = field(default_factory=tuple)
     read_only: bool = False
+    #: Needed only when ``default`` is an empty list, whose element type rclpy cannot infer.
+    array_type: Parameter.Type | None = None
 
     def descriptor(self) -> ParameterDescriptor:
         """The ``ParameterDescriptor`` announced for this parameter."""
@@ -89,8 +92,16 @@ def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
     """
     values: dict[str, Any] = {}
     for spec in specs:
-        parameter = node.declare_parameter(spec.name, spec.default, spec.descriptor())
-        value = parameter.value
+        if isinstance(spec.default, list) and not spec.default:
+            if spec.array_type is None:
+                raise TypeError(f"parameter '{spec.name}': an empty-list default needs array_type")
+            parameter = node.declare_parameter(spec.name, spec.array_type, spec.descriptor())
+            value = [] if parameter.value is None else list(parameter.value)
+        else:
+            parameter = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+            value = parameter.value
+            if isinstance(value, tuple | list | array.array):
+                value = list(value)
         reason = spec.check(value)
         if reason is not None:
             raise ParameterError(f"{node.get_name()}: invalid parameter {reason}")

@@ -1,0 +1,55 @@
+"""IMU measurement model: gyro and accelerometer with constant bias and white noise.
+
+gyro  = ω_body + b_g + n_g,   b_g ~ N(0, σ_bg²) drawn once, n_g ~ N(0, σ_g²) per sample
+accel = R(q)ᵀ(v̇ − g e_z) + b_a + n_a  (specific force in body FRD [m/s²])
+
+One ``numpy.random.Generator`` per run (seeded), so a run is reproducible and row i of a batch
+equals seed i alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ImuNoise:
+    """Standard deviations: gyro noise [rad/s], gyro bias [rad/s], accel noise/bias [m/s²]."""
+
+    gyro_noise: float = 0.002
+    gyro_bias: float = 0.0005
+    accel_noise: float = 0.02
+    accel_bias: float = 0.005
+
+    def __post_init__(self) -> None:
+        for name in ("gyro_noise", "gyro_bias", "accel_noise", "accel_bias"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"IMU noise '{name}' = {value} must be finite and ≥ 0")
+
+
+class ImuModel:
+    """Seeded IMU for one run (``seeds`` may be a list for a batch of runs)."""
+
+    def __init__(self, noise: ImuNoise, seeds: int | list[int]) -> None:
+        seed_list = [seeds] if isinstance(seeds, int) else list(seeds)
+        self.noise = noise
+        self.generators = [np.random.default_rng(seed) for seed in seed_list]
+        self.batched = not isinstance(seeds, int)
+        self.gyro_bias = self._draw(noise.gyro_bias)
+        self.accel_bias = self._draw(noise.accel_bias)
+
+    def _draw(self, scale: float) -> Array:
+        samples = np.stack([g.normal(0.0, 1.0, 3) for g in self.generators]) * scale
+        return samples if self.batched else samples[0]
+
+    def measure(self, body_rates: Array, specific_force: Array) -> tuple[Array, Array]:
+        """(gyro [rad/s], accelerometer [m/s²]) for true body rates and specific force."""
+        gyro = body_rates + self.gyro_bias + self._draw(self.noise.gyro_noise)
+        accel = specific_force + self.accel_bias + self._draw(self.noise.accel_noise)
+        return gyro, accel

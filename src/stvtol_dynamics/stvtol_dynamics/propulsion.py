@@ -1,0 +1,49 @@
+"""Propulsion: motor lag, propeller torque and slipstream (DESIGN.md §5).
+
+Thrust of unit i follows its throttle through a first-order motor lag,
+Ṫᵢ = (σᵢ·T_max − Tᵢ)/τ_m; propeller torque is Qᵢ = (C_Q·D / C_T)·Tᵢ; the slipstream increment
+behind the disk is 2vᵢ with the momentum-theory induced velocity
+vᵢ = −V/2 + √(V²/4 + Tᵢ/(2ρA)), V ≥ 0 the axial inflow (a reversed inflow, e.g. a descent into
+the wake, is clamped to 0: vortex-ring states are outside this model).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stvtol_dynamics.parameters import VehicleParameters
+
+Array = NDArray[np.float64]
+
+
+def motor_thrust_rate(thrust: Array, throttle: Array, p: VehicleParameters) -> Array:
+    """Ṫ [N/s] of the motor lag towards σ·T_max (σ clipped to [0, 1])."""
+    target = np.minimum(np.maximum(throttle, 0.0), 1.0) * p.max_thrust_per_unit
+    return (target - thrust) / p.motor_time_constant
+
+
+def propeller_torque(thrust: Array, p: VehicleParameters) -> Array:
+    """Reaction torque magnitude Q = (C_Q D / C_T)·T [N·m]."""
+    return p.torque_per_thrust * thrust
+
+
+def slipstream_increment(thrust: Array, axial_inflow: Array, p: VehicleParameters) -> Array:
+    """Fully developed slipstream speed increment 2vᵢ [m/s] behind one propeller."""
+    inflow = np.maximum(axial_inflow, 0.0)
+    if p.air_density == 0.0:  # vacuum: no air, no slipstream
+        return np.zeros_like(inflow * thrust)
+    loading = np.maximum(thrust, 0.0) / (2.0 * p.air_density * p.propeller_disk_area)
+    induced = -0.5 * inflow + np.sqrt(0.25 * inflow * inflow + loading)
+    return 2.0 * induced
+
+
+def servo_rate(deflection: Array, command: Array, p: VehicleParameters) -> Array:
+    """δ̇ [rad/s] of a servo: first-order lag to the angle-limited command, rate-limited.
+
+    δ̇ = clip((clip(δ_cmd, ±δ_max) − δ)/τ_s, ±δ̇_max).
+    """
+    limit, rate_limit = p.servo_max_deflection, p.servo_max_rate
+    target = np.minimum(np.maximum(command, -limit), limit)
+    rate = (target - deflection) / p.servo_time_constant
+    return np.minimum(np.maximum(rate, -rate_limit), rate_limit)
