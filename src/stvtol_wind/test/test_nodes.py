@@ -204,3 +204,17 @@ def test_dryden_refuses_a_runtime_change_with_the_reason(ros_context):
     assert node.set_parameters([Parameter("wind_speed_20ft", value=8.0)])[0].successful
     assert node._dryden.parameters.wind_speed_20ft == 8.0
     node.destroy_node()
+
+
+def test_dryden_real_time_mode_publishes_on_its_timer(ros_context):
+    overrides = [Parameter("mode", value="lumped"), Parameter("lockstep", value=False),
+                 Parameter("rate_hz", value=50.0)]
+    node = DrydenNode(context=ros_context, parameter_overrides=overrides)
+    plant = FakePlant(ros_context, "/wind/dryden/lumped", AccelStamped)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    executor.add_node(plant.node)
+    plant.spin_until(executor, lambda: len(plant.answers) >= 5)  # no odometry needed
+    stamps = [stamp_to_nanoseconds(m.header.stamp) for m in plant.answers]
+    assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
+    finish(node, plant)
