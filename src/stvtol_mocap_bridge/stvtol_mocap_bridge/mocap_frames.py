@@ -61,28 +61,59 @@ def _world_and_body(convention: MocapFrame) -> tuple[Rotation, Rotation]:
     return NED_FROM_ENU * ZUP_FROM_YUP, ZUP_FROM_YUP.inv() * FLU_FROM_FRD
 
 
+@cache
+def _linear_maps(convention: MocapFrame) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                   NDArray[np.float64], NDArray[np.float64]]:
+    """(W as 3×3, M_q, Wᵀ, M_q⁻¹): matrices of p ↦ W p and q ↦ W ⊗ q ⊗ B and their inverses.
+
+    The quaternion product is bilinear, so q ↦ W ⊗ q ⊗ B is a constant linear map of the four
+    quaternion components; its columns are scipy's compositions W · e_i · B of the basis
+    quaternions e_i. Applying a 4×4 matrix costs a few µs against ~100 µs for two scipy
+    compositions per sample, and gives the same rotation.
+    """
+    world, body = world_and_body_rotations(convention)
+    basis = np.eye(4)
+    forward = np.stack([(world * Rotation.from_quat(e) * body).as_quat() for e in basis], axis=1)
+    backward = np.stack(
+        [(world.inv() * Rotation.from_quat(e) * body.inv()).as_quat() for e in basis], axis=1)
+    world_matrix = world.as_matrix()
+    return world_matrix, forward, world_matrix.T, backward
+
+
+def _apply(matrix: NDArray[np.float64], vectors: ArrayLike) -> NDArray[np.float64]:
+    """matrix · v for every v in (..., n); an elementwise sum, not BLAS, so each row's result is
+    bit-identical whatever the batch shape (run i of a batch = that run alone)."""
+    return np.sum(np.asarray(vectors, dtype=float)[..., None, :] * matrix, axis=-1)
+
+
+def _canonical(quaternion: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit quaternion(s) with w ≥ 0 (q and −q are the same rotation)."""
+    quaternion = quaternion / np.linalg.norm(quaternion, axis=-1, keepdims=True)
+    return np.where(quaternion[..., 3:4] < 0.0, -quaternion, quaternion)
+
+
 def mocap_to_ned(
     position_mocap: ArrayLike, quaternion_mocap_xyzw: ArrayLike, frame: MocapFrame | str
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mocap pose → (position NED [m], quaternion FRD→NED (x, y, z, w)); shapes (..., 3), (..., 4).
 
-    The quaternion must be a unit quaternion (validate first); the result is canonicalised to
-    w ≥ 0.
+    p_ned = W p_m and q_ned = W ⊗ q_m ⊗ B (module docstring). The quaternion must be a unit
+    quaternion (validate first); the result is canonicalised to w ≥ 0.
     """
-    world, body = world_and_body_rotations(frame)
-    position_ned = world.apply(np.asarray(position_mocap, dtype=float))
-    attitude = world * Rotation.from_quat(np.asarray(quaternion_mocap_xyzw, dtype=float)) * body
-    return np.asarray(position_ned, dtype=float), attitude.as_quat(canonical=True)
+    world_matrix, forward, _, _ = _linear_maps(MocapFrame(frame))
+    position_ned = _apply(world_matrix, position_mocap)
+    quaternion_ned = _apply(forward, quaternion_mocap_xyzw)
+    return position_ned, _canonical(quaternion_ned)
 
 
 def ned_to_mocap(
     position_ned: ArrayLike, quaternion_frd_ned_xyzw: ArrayLike, frame: MocapFrame | str
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """NED/FRD pose → mocap pose (position [m] in the mocap world, quaternion B_m → W_m)."""
-    world, body = world_and_body_rotations(frame)
-    position_mocap = world.inv().apply(np.asarray(position_ned, dtype=float))
-    attitude = (
-        world.inv() * Rotation.from_quat(np.asarray(quaternion_frd_ned_xyzw, dtype=float))
-        * body.inv()
-    )
-    return np.asarray(position_mocap, dtype=float), attitude.as_quat(canonical=True)
+    """NED/FRD pose → mocap pose (position [m] in the mocap world, quaternion B_m → W_m).
+
+    p_m = Wᵀ p_ned and q_m = W⁻¹ ⊗ q_ned ⊗ B⁻¹; canonical w ≥ 0.
+    """
+    _, _, world_inverse, backward = _linear_maps(MocapFrame(frame))
+    position_mocap = _apply(world_inverse, position_ned)
+    quaternion_mocap = _apply(backward, quaternion_frd_ned_xyzw)
+    return position_mocap, _canonical(quaternion_mocap)

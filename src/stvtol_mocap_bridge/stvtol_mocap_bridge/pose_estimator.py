@@ -167,7 +167,9 @@ class _FilterState:
     attitude_state: NDArray[np.float64]  # (2, 3): error angle (0 after injection); body rate
     attitude_cov: NDArray[np.float64]  # (2, 2)
     measured_position: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    measured_attitude: Rotation = field(default_factory=Rotation.identity)
+    measured_quaternion: NDArray[np.float64] = field(
+        default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    measured_matrix: NDArray[np.float64] = field(default_factory=lambda: np.eye(3))
 
 
 class MocapPoseEstimator:
@@ -226,17 +228,19 @@ class MocapPoseEstimator:
         measured = Rotation.from_quat(quaternion_ned)
 
         if state is None:
-            return self._initialise(stamp_ns, position_ned, measured)
+            return self._initialise(stamp_ns, position_ned, quaternion_ned, measured)
         gap_ns = stamp_ns - state.stamp_ns
         dt = gap_ns / NANOSECONDS_PER_SECOND
         if dt > config.reset_gap_s:
-            return self._initialise(stamp_ns, position_ned, measured)
+            return self._initialise(stamp_ns, position_ned, quaternion_ned, measured)
         displacement = float(np.linalg.norm(position_ned - state.measured_position))
-        rotation_angle = float((state.measured_attitude.inv() * measured).magnitude())
+        # Rotation angle between unit quaternions: 2·arccos|⟨q₁, q₂⟩|.
+        rotation_angle = 2.0 * float(np.arccos(min(1.0, abs(float(np.dot(
+            state.measured_quaternion, quaternion_ned))))))
         if (displacement > config.max_speed_mps * dt + config.jump_margin_m
                 or rotation_angle > config.max_angular_rate_radps * dt + config.jump_margin_rad):
             return self._reject(Verdict.JUMP)
-        return self._filter(stamp_ns, dt, position_ned, measured)
+        return self._filter(stamp_ns, dt, position_ned, quaternion_ned, measured)
 
     def _missing(self, gap_ns: int) -> int:
         period = self.config.expected_period_ns
@@ -249,7 +253,8 @@ class MocapPoseEstimator:
             self.counters.gaps += 1
 
     def _initialise(
-        self, stamp_ns: int, position_ned: NDArray[np.float64], measured: Rotation
+        self, stamp_ns: int, position_ned: NDArray[np.float64],
+        quaternion_ned: NDArray[np.float64], measured: Rotation,
     ) -> tuple[Verdict, PoseEstimate]:
         config = self.config
         self.counters.accepted += 1
@@ -264,12 +269,14 @@ class MocapPoseEstimator:
             attitude_cov=cv_filter.initial_covariance(
                 config.attitude_noise_rad**2, config.initial_angular_rate_std_radps),
             measured_position=position_ned,
-            measured_attitude=measured,
+            measured_quaternion=quaternion_ned,
+            measured_matrix=measured.as_matrix(),
         )
         return Verdict.RESET, self._estimate(reset=True)
 
     def _filter(
-        self, stamp_ns: int, dt: float, position_ned: NDArray[np.float64], measured: Rotation
+        self, stamp_ns: int, dt: float, position_ned: NDArray[np.float64],
+        quaternion_ned: NDArray[np.float64], measured: Rotation,
     ) -> tuple[Verdict, PoseEstimate]:
         config = self.config
         state = self._state
@@ -293,7 +300,8 @@ class MocapPoseEstimator:
         state.attitude_state = np.vstack([np.zeros(3), posterior_att[1]])
         state.stamp_ns = stamp_ns
         state.measured_position = position_ned
-        state.measured_attitude = measured
+        state.measured_quaternion = quaternion_ned
+        state.measured_matrix = measured.as_matrix()
         self.counters.accepted += 1
         return Verdict.ACCEPTED, self._estimate(reset=False)
 
@@ -302,7 +310,7 @@ class MocapPoseEstimator:
         state = self._state
         assert state is not None
         velocity_ned = state.position[1].copy()
-        velocity_body = state.measured_attitude.inv().apply(velocity_ned)
+        velocity_body = state.measured_matrix.T @ velocity_ned  # R_{N←F}ᵀ v_ned
         pose_cov = np.diag([config.position_noise_m**2] * 3 + [config.attitude_noise_rad**2] * 3)
         filtered_cov = np.diag([state.position_cov[0, 0]] * 3 + [state.attitude_cov[0, 0]] * 3)
         # Isotropic velocity covariance is invariant under the NED → body rotation.
@@ -310,7 +318,7 @@ class MocapPoseEstimator:
         return PoseEstimate(
             stamp_ns=state.stamp_ns,
             position_ned=state.measured_position.copy(),
-            quaternion_frd_ned=state.measured_attitude.as_quat(canonical=True),
+            quaternion_frd_ned=state.measured_quaternion.copy(),
             filtered_position_ned=state.position[0].copy(),
             filtered_quaternion_frd_ned=state.attitude.as_quat(canonical=True),
             velocity_ned=velocity_ned,
