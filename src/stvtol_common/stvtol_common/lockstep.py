@@ -49,7 +49,8 @@ class TickMailbox:
             return f"duplicate sample on {stream} for tick {tick}"
         if tick > self.current_tick + self.max_ahead:
             counters.late += 1
-            return f"sample on {stream} for tick {tick} is too far ahead of tick {self.current_tick}"
+            return (f"sample on {stream} for tick {tick} is too far ahead of tick "
+                    f"{self.current_tick}")
         slots[tick] = value
         counters.accepted += 1
         return None

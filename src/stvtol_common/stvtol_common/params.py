@@ -18,6 +18,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -84,21 +85,32 @@ class ParameterError(ValueError):
     """A start-up parameter is invalid; the message names the parameter, value and rule."""
 
 
+def _declare_one(node: Node, spec: ParamSpec, default: Any) -> Parameter:
+    """Declare one parameter; rclpy's own refusals (out of range, wrong type) become
+    :class:`ParameterError` so that the entry point reports them as ``error: …``."""
+    try:
+        return node.declare_parameter(spec.name, default, spec.descriptor())
+    except (ParameterException, TypeError) as error:
+        raise ParameterError(
+            f"{node.get_name()}: invalid parameter '{spec.name}': {error}"
+        ) from error
+
+
 def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
     """Declare every spec on ``node`` and return the values in force, all checked.
 
-    Raises :class:`ParameterError` naming the first invalid parameter. rclpy itself refuses
-    out-of-range start-up values given through a params file with its own message.
+    Raises :class:`ParameterError` naming the first invalid parameter (out of range, wrong
+    type for the declared default, not one of the choices).
     """
     values: dict[str, Any] = {}
     for spec in specs:
         if isinstance(spec.default, list) and not spec.default:
             if spec.array_type is None:
                 raise TypeError(f"parameter '{spec.name}': an empty-list default needs array_type")
-            parameter = node.declare_parameter(spec.name, spec.array_type, spec.descriptor())
+            parameter = _declare_one(node, spec, spec.array_type)
             value = [] if parameter.value is None else list(parameter.value)
         else:
-            parameter = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+            parameter = _declare_one(node, spec, spec.default)
             value = parameter.value
             if isinstance(value, tuple | list | array.array):
                 value = list(value)

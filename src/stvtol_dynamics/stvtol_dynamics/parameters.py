@@ -142,7 +142,8 @@ def _validate_entry(key: str, entry: Any, origin: str) -> float:
     value = float(value)
     if not math.isfinite(value) or not minimum <= value <= maximum:
         raise VehicleParameterError(
-            f"{origin}: '{key}' = {value} is outside the allowed range [{minimum}, {maximum}] {unit}"
+            f"{origin}: '{key}' = {value} is outside the allowed range "
+            f"[{minimum}, {maximum}] {unit}"
         )
     if str(entry["unit"]) != unit:
         raise VehicleParameterError(

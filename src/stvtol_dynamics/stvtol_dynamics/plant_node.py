@@ -37,18 +37,19 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
-
 from stvtol_common.entry import EXIT_FAILURE, RunFinished, run_node
 from stvtol_common.frames import BASE_LINK_FRD, HOVER_PITCH, MAP_NED
 from stvtol_common.lockstep import TickMailbox
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock
+
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.imu import ImuModel, ImuNoise
 from stvtol_dynamics.parameters import load_vehicle_parameters
@@ -115,11 +116,15 @@ PARAMETERS = (
 )
 
 LOG_THROTTLE_S = 2.0
+#: Wall time [s] to wait for readers to acknowledge the last messages of a run.
+FLUSH_TIMEOUT_S = 2.0
 
 
 def _parse_subscriber_requirements(entries: Sequence[str]) -> dict[str, int]:
     requirements: dict[str, int] = {}
     for entry in entries:
+        if not entry:
+            continue  # [""] is how a YAML file says "none" (rcl cannot type an empty list)
         topic, _, count = entry.partition(":")
         if not topic or (count and not count.isdigit()):
             raise ValueError(f"wait_for_subscribers entry '{entry}' is not 'topic' or "
@@ -200,6 +205,7 @@ class PlantNode(Node):
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.started = False
+        self.finished = False
         self.start_wall = time.monotonic()
         self.wait_since = time.monotonic()
         self.status_every = max(1, round(cfg["status_period_s"] * cfg["control_rate_hz"]))
@@ -227,14 +233,16 @@ class PlantNode(Node):
         return missing
 
     def _try_start(self) -> None:
+        if self.finished:
+            return
         if self.started:
             return
         missing = self.unmatched()
         if missing:
             if time.monotonic() - self.start_wall > self.config["start_timeout_s"]:
-                raise RunFinished(f"plant: graph not connected after "
-                                  f"{self.config['start_timeout_s']:g} s: {', '.join(missing)}",
-                                  EXIT_FAILURE)
+                self._finish(f"plant: graph not connected after "
+                             f"{self.config['start_timeout_s']:g} s: {', '.join(missing)}",
+                             EXIT_FAILURE)
             return
         self.started = True
         self.start_timer.cancel()
@@ -280,10 +288,12 @@ class PlantNode(Node):
         return check.command
 
     def _on_command(self, message: JointState) -> None:
+        if self.finished:
+            return
         command = self._parse_command(message)
         if self.consecutive_rejections > self.config["max_consecutive_rejections"]:
-            raise RunFinished(f"plant: {self.consecutive_rejections} consecutive commands "
-                              "rejected", EXIT_FAILURE)
+            self._finish(f"plant: {self.consecutive_rejections} consecutive commands "
+                         "rejected", EXIT_FAILURE)
         if command is not None:
             self.last_command = command
             self.last_command_wall = time.monotonic()
@@ -321,6 +331,8 @@ class PlantNode(Node):
                 self._deliver(topic, tick, self.latest_lumped[topic])
 
     def _deliver(self, topic: str, tick: int, value: np.ndarray) -> None:
+        if self.finished:
+            return
         refused = self.mailbox.put(topic, tick, value)
         if refused is not None:
             self._count_bad("inputs_late_or_duplicate", refused)
@@ -329,10 +341,12 @@ class PlantNode(Node):
             self._lockstep_step()
 
     def _check_inputs_timeout(self) -> None:
+        if self.finished:
+            return
         waited = time.monotonic() - self.wait_since
         if waited > self.config["input_timeout_s"]:
             tick = self.mailbox.current_tick
-            raise RunFinished(
+            self._finish(
                 f"plant: lockstep input timeout: no {', '.join(self.mailbox.missing())} stamped "
                 f"t={self.tick_clock.seconds(tick):.3f} s (tick {tick}) within "
                 f"{self.config['input_timeout_s']:g} s", EXIT_FAILURE)
@@ -346,6 +360,8 @@ class PlantNode(Node):
         self._advance(tick, samples[COMMAND_TOPIC], wind, lumped)
 
     def _realtime_step(self) -> None:
+        if self.finished:
+            return
         started = time.monotonic()
         tick = self.mailbox.current_tick
         stale = started - self.last_command_wall > self.config["command_timeout_s"]
@@ -376,15 +392,28 @@ class PlantNode(Node):
         reason = self.simulator.divergence()
         if reason is not None:
             self.status_pub.publish(self._status_message(stamp, error=reason))
-            raise RunFinished(f"plant: run stopped, {reason}", EXIT_FAILURE)
+            self._finish(f"plant: run stopped, {reason}", EXIT_FAILURE)
         done = tick + 1
         if self.total_ticks and done >= self.total_ticks:
             self.status_pub.publish(self._status_message(self.tick_clock.stamp(done)))
-            raise RunFinished(f"plant: run complete, {done} ticks "
-                              f"({self.tick_clock.seconds(done):.3f} s)")
+            self._finish(f"plant: run complete, {done} ticks "
+                         f"({self.tick_clock.seconds(done):.3f} s)")
         if self.lockstep:
             self.wait_since = time.monotonic()
             self._publish_tick()
+
+    def _finish(self, reason: str, status: int = 0) -> None:
+        """End the run once every reliable output has been acknowledged by its readers, so the
+        last tick's messages reach the recorder before the process exits. Timers stop, and any
+        later callback is ignored (the node may share an executor with others)."""
+        self.finished = True
+        for timer in (self.start_timer, self.watchdog, self.realtime_timer):
+            if timer is not None:
+                timer.cancel()
+        for publisher in (self.odom_pub, self.imu_pub, self.disturbance_pub, self.status_pub,
+                          self.clock_pub):
+            publisher.wait_for_all_acked(Duration(seconds=FLUSH_TIMEOUT_S))
+        raise RunFinished(reason, status)
 
     # -- outputs ---------------------------------------------------------------------------
     def _publish_tick(self) -> None:

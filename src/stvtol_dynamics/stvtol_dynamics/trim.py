@@ -2,9 +2,9 @@
 
 Solves the nominal 3-DOF equations u̇ = ẇ = q̇ = 0 at zero velocity and pitch rate for the
 pitch θ, the common deflection δ and the common throttle σ_T with
-``scipy.optimize.least_squares`` (bounded: θ ∈ [0, π], |δ| ≤ δ_max, σ_T ∈ [0, 1]), continued from still air. The
-motor and servo states of a trimmed vehicle equal their commands, so the actuator state
-[T_L, T_R, δ_L, δ_R] = [σ_T T_max, σ_T T_max, δ, δ].
+``scipy.optimize.least_squares`` (bounded: θ ∈ [0, π], |δ| ≤ δ_max, σ_T ∈ [0, 1]),
+continued from still air. The motor and servo states of a trimmed vehicle equal their
+commands, so the actuator state [T_L, T_R, δ_L, δ_R] = [σ_T T_max, σ_T T_max, δ, δ].
 """
 
 from __future__ import annotations

@@ -4,7 +4,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from stvtol_dynamics.parameters import (
     PARAMETER_RULES,
     VehicleParameterError,

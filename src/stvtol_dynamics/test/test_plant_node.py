@@ -1,0 +1,229 @@
+"""The ``plant`` node over real DDS: lockstep protocol, timeouts, bad inputs, parameters."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Imu, JointState
+from stvtol_common.entry import RunFinished
+from stvtol_common.qos import lockstep_qos
+from stvtol_common.timing import TickClock, stamp_to_nanoseconds
+from stvtol_dynamics.plant_node import PlantNode
+
+pytestmark = pytest.mark.ros
+NAMES = ["left_servo", "right_servo", "left_motor", "right_motor"]
+CLOCK = TickClock(200.0)
+
+
+class Commander(Node):
+    """Answers each ground-truth tick with a command built by ``make_command(tick)``.
+
+    ``make_command`` returns a JointState (stamped by this node with the tick's stamp), or None
+    to stay silent. Also answers a lumped-disturbance topic when ``lumped`` is given.
+    """
+
+    def __init__(self, context, make_command, lumped=None):
+        super().__init__("commander", context=context)
+        self.make_command = make_command
+        self.lumped = lumped
+        self.odom_stamps = []
+        self.disturbances = []
+        self.imu_count = 0
+        self.statuses = []
+        self.command_pub = self.create_publisher(JointState, "/stvtol/actuators/command",
+                                                 lockstep_qos())
+        self.lumped_pub = self.create_publisher(AccelStamped, "/test/lumped", lockstep_qos())
+        self.create_subscription(Odometry, "/stvtol/ground_truth/odom", self.on_odom,
+                                 lockstep_qos())
+        self.create_subscription(AccelStamped, "/stvtol/ground_truth/disturbance",
+                                 self.disturbances.append, lockstep_qos())
+        self.create_subscription(Imu, "/stvtol/imu", lambda _m: self._count_imu(),
+                                 lockstep_qos())
+        self.create_subscription(DiagnosticArray, "/stvtol/plant/status", self.statuses.append,
+                                 lockstep_qos())
+        self.last_odom = None
+
+    def _count_imu(self):
+        self.imu_count += 1
+
+    def on_odom(self, message):
+        self.last_odom = message
+        tick = CLOCK.tick_of(message.header.stamp)
+        self.odom_stamps.append(stamp_to_nanoseconds(message.header.stamp))
+        if self.lumped is not None:
+            out = AccelStamped()
+            out.header.stamp = message.header.stamp
+            out.accel.linear.x, out.accel.linear.z, out.accel.angular.y = self.lumped
+            self.lumped_pub.publish(out)
+        command = self.make_command(tick)
+        if command is not None:
+            command.header.stamp = message.header.stamp
+            self.command_pub.publish(command)
+
+    def status_value(self, key):
+        return int({kv.key: kv.value for kv in self.statuses[-1].status[0].values}[key])
+
+
+def trim_command(plant):
+    deflection, _, throttle, _ = plant.last_command
+    return lambda tick: JointState(name=NAMES, position=[deflection, deflection, throttle,
+                                                         throttle])
+
+
+def run_until_finished(executor, seconds=20.0):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            executor.spin_once(timeout_sec=0.05)
+        except RunFinished as finished:
+            # The plant waited for acknowledgements; deliver what is queued on our side.
+            for _ in range(20):
+                executor.spin_once(timeout_sec=0.01)
+            return finished
+    raise AssertionError("the plant did not finish in time")
+
+
+def make_plant(context, **overrides):
+    parameters = {"duration_s": 0.25, "input_timeout_s": 2.0, "start_timeout_s": 10.0,
+                  **overrides}
+    return PlantNode(context=context, parameter_overrides=[
+        Parameter(k, value=v) for k, v in parameters.items()])
+
+
+def spin_pair(context, plant, commander):
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(plant)
+    executor.add_node(commander)
+    try:
+        return run_until_finished(executor)
+    finally:
+        executor.remove_node(plant)
+        executor.remove_node(commander)
+        plant.destroy_node()
+        commander.destroy_node()
+
+
+def test_lockstep_run_publishes_exactly_one_sample_per_tick(ros_context):
+    plant = make_plant(ros_context, wait_for_subscribers=["/stvtol/ground_truth/odom",
+                                                          "/stvtol/imu"])
+    commander = Commander(ros_context, trim_command(plant))
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 0 and "50 ticks" in finished.reason
+    assert commander.odom_stamps == [k * CLOCK.period_ns for k in range(50)]
+    # Disturbances go out after each tick's inputs: all 50 arrive by the end, none extra.
+    assert len(commander.disturbances) == 50
+    assert commander.imu_count == 50
+    # Holding the trim: the vehicle stays put and the disturbance truth stays ~0.
+    position = commander.last_odom.pose.pose.position
+    assert math.hypot(position.x, position.z) < 1e-6
+    assert max(abs(d.accel.linear.z) for d in commander.disturbances) < 1e-6
+
+
+def test_injected_lumped_disturbance_appears_in_ground_truth(ros_context):
+    injected = (0.3, -0.4, 1.5)  # d_u, d_w, d_q
+    plant = make_plant(ros_context, wind_lumped_topics=["/test/lumped"])
+    commander = Commander(ros_context, trim_command(plant), lumped=injected)
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 0
+    measured = np.array([[d.accel.linear.x, d.accel.linear.z, d.accel.angular.y]
+                         for d in commander.disturbances])
+    # Actuators sit on the trim command, so the truth equals the injection (motion from the
+    # injection itself changes aero a little over 0.25 s: stated tolerance 2 %).
+    np.testing.assert_allclose(measured[0], injected, atol=1e-9)
+    np.testing.assert_allclose(measured, np.tile(injected, (50, 1)), rtol=0.02, atol=0.02)
+    assert commander.last_odom.twist.twist.angular.y > 0.2  # d_q really acted
+
+
+def test_missing_command_ends_the_run_naming_topic_and_tick(ros_context):
+    plant = make_plant(ros_context, input_timeout_s=0.5)
+    commander = Commander(ros_context, lambda tick: None if tick == 3 else
+                          trim_command(plant)(tick))
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 1
+    assert "/stvtol/actuators/command" in finished.reason
+    assert "tick 3" in finished.reason and "t=0.015 s" in finished.reason
+
+
+def test_unconnected_wind_topic_is_named_at_start(ros_context):
+    plant = make_plant(ros_context, start_timeout_s=0.5,
+                       wind_velocity_topics=["/wind/nobody/velocity"])
+    commander = Commander(ros_context, trim_command(plant))
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 1
+    assert "/wind/nobody/velocity (no publisher)" in finished.reason
+
+
+def test_bad_commands_are_rejected_or_clamped_and_counted(ros_context):
+    plant = make_plant(ros_context)
+    good = trim_command(plant)
+
+    def command(tick):
+        if tick == 5:
+            return JointState(name=NAMES, position=[float("nan"), 0.0, 0.5, 0.5])
+        if tick == 6:
+            return JointState(name=NAMES[:3], position=[0.0, 0.0, 0.5])
+        if tick == 7:
+            return JointState(name=NAMES, position=[0.0, 0.0, 1.7, float("inf")])
+        if tick == 8:
+            message = good(tick)
+            message.position[2] = 1.5  # out of range: clamped to 1
+            return message
+        return good(tick)
+
+    commander = Commander(ros_context, command)
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 0  # the run survives: rejected ticks held the last command
+    assert commander.status_value("commands_rejected") == 3
+    assert commander.status_value("commands_clamped") == 1
+    position = commander.last_odom.pose.pose.position
+    assert all(math.isfinite(v) for v in (position.x, position.z))
+    assert abs(position.z) < 0.01  # NaN never integrated; the clamped tick nudged it only
+
+
+def test_persistent_bad_commands_end_the_run(ros_context):
+    plant = make_plant(ros_context, max_consecutive_rejections=4)
+    commander = Commander(ros_context, lambda tick: JointState(name=NAMES,
+                                                               position=[math.nan] * 4))
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 1 and "5 consecutive commands rejected" in finished.reason
+
+
+def test_divergence_ends_the_run_with_the_reason(ros_context):
+    plant = make_plant(ros_context, duration_s=5.0, ground_z_m=0.5)
+    commander = Commander(ros_context, lambda tick: JointState(name=NAMES, position=[0.0] * 4))
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 1 and "ground impact" in finished.reason
+
+
+def test_invalid_parameters_are_refused(ros_context):
+    with pytest.raises(ValueError, match="not an integer multiple"):
+        make_plant(ros_context, physics_rate_hz=1100.0)
+    with pytest.raises(ValueError, match="'mode' = 'fast' is not one of"):
+        make_plant(ros_context, mode="fast")
+    plant = make_plant(ros_context)
+    result: SetParametersResult = plant.set_parameters(
+        [Parameter("input_timeout_s", value=-1.0)])[0]
+    assert not result.successful and "input_timeout_s" in result.reason
+    result = plant.set_parameters([Parameter("model", value="6dof")])[0]
+    assert not result.successful and "read-only" in result.reason
+    assert plant.set_parameters([Parameter("input_timeout_s", value=3.0)])[0].successful
+    plant.destroy_node()
+
+
+def test_realtime_command_timeout_triggers_failsafe(ros_context):
+    plant = make_plant(ros_context, mode="realtime", duration_s=0.3, command_timeout_s=0.05,
+                       wait_for_subscribers=[""])
+    commander = Commander(ros_context, lambda tick: None)
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 0
+    assert commander.status_value("failsafe_activations") >= 1
+    # Motors off: the vehicle has started to fall (NED z grows).
+    assert commander.last_odom.pose.pose.position.z > 0.0
