@@ -14,8 +14,8 @@ mocap_emulator:
     position_noise_m: 0.001
     attitude_noise_rad: 0.002
     dropout_probability: 0.0
-    dropout_windows_s: [0.0, 0.0]  # pairs [start, end, ...] [s]; [0, 0] = none
+    # dropout_windows_s: [5.0, 5.5]   # scheduled blackouts, pairs [start, end, ...] [s]
     outlier_probability: 0.0
-    outlier_times_s: [-1.0]        # negative = none
+    # outlier_times_s: [2.0, 8.0]    # scheduled outliers [s]
     outlier_magnitude_m: 0.3
     seed: 0

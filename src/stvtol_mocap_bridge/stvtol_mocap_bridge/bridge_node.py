@@ -29,11 +29,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from stvtol_common.entry import run_node
 from stvtol_common.frames import BASE_LINK_FRD, MAP_NED
-from stvtol_common.params import ParameterError, ParamSpec, attach_validator
+from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import nanoseconds_to_stamp, stamp_to_nanoseconds
 
-from stvtol_mocap_bridge.node_params import declare_checked
 from stvtol_mocap_bridge.pose_estimator import (
     EstimatorConfig,
     MocapPoseEstimator,
@@ -138,7 +137,7 @@ class MocapBridgeNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        self._values = declare_checked(self, BRIDGE_PARAMS)
+        self._values = declare(self, BRIDGE_PARAMS)
         reason = _check_cross_rules(self._values)
         if reason is not None:
             raise ParameterError(f"{self.get_name()}: invalid parameters: {reason}")

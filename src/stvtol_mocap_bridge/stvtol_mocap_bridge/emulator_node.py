@@ -17,8 +17,9 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from stvtol_common.entry import run_node
-from stvtol_common.params import ParameterError, ParamSpec
+from stvtol_common.params import ParameterError, ParamSpec, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock, nanoseconds_to_stamp, stamp_to_nanoseconds
 
@@ -27,7 +28,6 @@ from stvtol_mocap_bridge.emulator_core import (
     MocapEmulator,
     dropout_windows_from_flat,
 )
-from stvtol_mocap_bridge.node_params import declare_checked
 
 NODE_NAME = "mocap_emulator"
 
@@ -54,14 +54,16 @@ EMULATOR_PARAMS: tuple[ParamSpec, ...] = (
               minimum=0.0, maximum=1.0, read_only=True),
     ParamSpec("dropout_probability", 0.0, "Probability that a capture is lost.",
               minimum=0.0, maximum=1.0, read_only=True),
-    ParamSpec("dropout_windows_s", [0.0, 0.0],
+    ParamSpec("dropout_windows_s", [],
               "Scheduled dropouts as flat pairs [start, end, ...] of capture time [s], "
-              "half-open [start, end); a zero-length pair is no window.", read_only=True),
+              "half-open [start, end); a zero-length pair is no window.", read_only=True,
+              array_type=Parameter.Type.DOUBLE_ARRAY),
     ParamSpec("outlier_probability", 0.0, "Probability that a capture is an outlier (jump).",
               minimum=0.0, maximum=1.0, read_only=True),
-    ParamSpec("outlier_times_s", [-1.0],
+    ParamSpec("outlier_times_s", [],
               "Scheduled outliers: the first capture at or after each time [s]; "
-              "negative entries are ignored.", read_only=True),
+              "negative entries are ignored.", read_only=True,
+              array_type=Parameter.Type.DOUBLE_ARRAY),
     ParamSpec("outlier_magnitude_m", 0.3, "Position offset of an outlier [m].",
               minimum=0.0, maximum=100.0, read_only=True),
     ParamSpec("seed", 0, "Seed of the noise/dropout/outlier generator.",
@@ -74,7 +76,7 @@ class MocapEmulatorNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        values = declare_checked(self, EMULATOR_PARAMS)
+        values = declare(self, EMULATOR_PARAMS)
         try:
             config = EmulatorConfig(
                 frame=values["mocap_frame"],

@@ -48,13 +48,22 @@ def test_emulator_faults_config_schedules_its_faults(ros_context):
         node.destroy_node()
 
 
-@pytest.mark.parametrize(("argument", "named"), [("mocap_frame:=zup", "mocap_frame"),
-                                                  ("max_speed_mps:=-2.0", "max_speed_mps")])
-def test_bridge_executable_exits_1_naming_the_bad_parameter(argument, named):
-    executable = Path(sys.executable).with_name("bridge")
+@pytest.mark.parametrize(
+    ("executable_name", "arguments", "named"),
+    [
+        ("bridge", ["-p", "mocap_frame:=zup"], "mocap_frame"),
+        ("bridge", ["--params-file", str(CONFIG / "bridge.yaml"), "-p", "max_speed_mps:=-2.0"],
+         "max_speed_mps"),
+        ("mocap_emulator", ["--params-file", str(CONFIG / "mocap_faults.yaml"),
+                            "-p", "dropout_windows_s:=[1.0]"], "dropout_windows_s"),
+    ],
+)
+def test_executable_exits_1_naming_the_bad_parameter(executable_name, arguments, named):
+    # The shipped params files parse; the override is refused with 'error: …' and status 1.
+    executable = Path(sys.executable).with_name(executable_name)
     assert executable.exists(), "console script missing: reinstall the package editable"
     result = subprocess.run(
-        [str(executable), "--ros-args", "-p", argument], capture_output=True, text=True,
+        [str(executable), "--ros-args", *arguments], capture_output=True, text=True,
         timeout=60, env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
     assert result.returncode == 1, result.stderr
     assert "error:" in result.stderr and named in result.stderr
