@@ -26,7 +26,7 @@ test: setup
 	$(BIN)/python -m pytest
 
 demo: setup
-	$(BIN)/stvtol-demo
+	$(BIN)/hover_demo
 
 bench: setup
 	$(BIN)/python benchmarks/run_all.py
