@@ -14,6 +14,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import yaml
+
 from stvtol_bringup.bag_repair import RepairError, repair_bag
 from stvtol_bringup.playback import BagOpenError, BagSource
 
@@ -29,7 +31,9 @@ def _info(path: Path) -> int:
         print(f"messages: {reader.message_count}")
         for connection in reader.connections:
             print(f"  {connection.topic}  [{connection.msgtype}]  {connection.msgcount}")
-        run_info = (reader.metadata.get("custom_data") or {}).get("stvtol/run_info")
+        metadata = yaml.safe_load((path / "metadata.yaml").read_text(encoding="utf8")) or {}
+        custom = metadata.get("rosbag2_bagfile_information", {}).get("custom_data") or {}
+        run_info = custom.get("stvtol/run_info")
         if run_info:
             print("run info:")
             for line in run_info.splitlines():
