@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
 from stvtol_common.resources import package_file
 
 #: key → (unit, minimum, maximum) — closed ranges of physically sensible values.

@@ -43,13 +43,13 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
+
 from stvtol_common.entry import EXIT_FAILURE, RunFinished, run_node
 from stvtol_common.frames import BASE_LINK_FRD, HOVER_PITCH, MAP_NED
 from stvtol_common.lockstep import TickMailbox
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock
-
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.imu import ImuModel, ImuNoise
 from stvtol_dynamics.parameters import load_vehicle_parameters
@@ -168,8 +168,9 @@ class PlantNode(Node):
         self.total_ticks = round(cfg["duration_s"] * cfg["control_rate_hz"])
 
         # Inputs: the command plus every wind topic, each a lockstep stream.
-        self.velocity_topics = list(cfg["wind_velocity_topics"])
-        self.lumped_topics = list(cfg["wind_lumped_topics"])
+        # [""] is how a params file writes an empty list (rcl cannot type an empty sequence).
+        self.velocity_topics = [topic for topic in cfg["wind_velocity_topics"] if topic]
+        self.lumped_topics = [topic for topic in cfg["wind_lumped_topics"] if topic]
         duplicated = {t for t in self.velocity_topics + self.lumped_topics
                       if (self.velocity_topics + self.lumped_topics).count(t) > 1}
         if duplicated:

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from stvtol_dynamics.parameters import load_vehicle_parameters
 from stvtol_dynamics.trim import hover_trim
 

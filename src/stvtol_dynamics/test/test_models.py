@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+
+from stvtol_dynamics import layout as L
 from stvtol_dynamics.aerodynamics import aero_coefficients, lateral_loads, longitudinal_loads
 from stvtol_dynamics.longitudinal import LongitudinalModel
 from stvtol_dynamics.simulator import PlantSimulator
 from stvtol_dynamics.six_dof import SixDofModel, rotation_matrices
-
-from stvtol_dynamics import layout as L
 
 G = 9.81
 

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+
 from stvtol_dynamics.parameters import (
     PARAMETER_RULES,
     VehicleParameterError,

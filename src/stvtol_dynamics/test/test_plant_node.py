@@ -13,6 +13,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
+
 from stvtol_common.entry import RunFinished
 from stvtol_common.qos import lockstep_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
@@ -227,3 +228,27 @@ def test_realtime_command_timeout_triggers_failsafe(ros_context):
     assert commander.status_value("failsafe_activations") >= 1
     # Motors off: the vehicle has started to fall (NED z grows).
     assert commander.last_odom.pose.pose.position.z > 0.0
+
+
+def test_params_file_from_config_is_accepted(ros_context):
+    from stvtol_dynamics.parameters import default_vehicle_file
+
+    config = default_vehicle_file().parent / "plant.yaml"
+    plant = PlantNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(config)])
+    assert plant.config["mode"] == "lockstep" and plant.velocity_topics == []
+    assert plant.total_ticks == 2000
+    plant.destroy_node()
+
+
+def test_wrong_params_file_is_refused_with_the_key(ros_context, tmp_path):
+    bad = tmp_path / "plant.yaml"
+    bad.write_text("plant:\n  ros__parameters:\n    control_rate_hz: 5000.0\n")
+    with pytest.raises(ValueError, match="control_rate_hz"):
+        PlantNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(bad)])
+    bad.write_text("plant:\n  ros__parameters:\n    duration_s: fast\n")
+    with pytest.raises(ValueError, match="duration_s"):
+        PlantNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(bad)])
+    vehicle = tmp_path / "vehicle.yaml"
+    vehicle.write_text("mass: {value: 0.359, unit: kg, source: paper}\n")
+    with pytest.raises(ValueError, match="missing parameter"):
+        make_plant(ros_context, vehicle_file=str(vehicle))

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 from scipy.linalg import expm
+
+from stvtol_dynamics import layout as L
 from stvtol_dynamics.imu import ImuModel, ImuNoise
 from stvtol_dynamics.linearization import linearize
 from stvtol_dynamics.longitudinal import LongitudinalModel
@@ -10,8 +12,6 @@ from stvtol_dynamics.nominal import NominalLongitudinalModel
 from stvtol_dynamics.simulator import PlantSimulator
 from stvtol_dynamics.six_dof import SixDofModel
 from stvtol_dynamics.trim import TrimError, hover_trim
-
-from stvtol_dynamics import layout as L
 
 
 @pytest.mark.parametrize("wind_speed", [0.0, 3.0, 6.0])
