@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
 from stvtol_common.frames import pitch_to_quaternion
 from stvtol_mocap_bridge.emulator_core import EmulatorConfig, MocapEmulator
 from stvtol_mocap_bridge.pose_estimator import MocapPoseEstimator

@@ -27,12 +27,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+
 from stvtol_common.entry import run_node
 from stvtol_common.frames import BASE_LINK_FRD, MAP_NED
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import nanoseconds_to_stamp, stamp_to_nanoseconds
-
 from stvtol_mocap_bridge.pose_estimator import (
     EstimatorConfig,
     MocapPoseEstimator,

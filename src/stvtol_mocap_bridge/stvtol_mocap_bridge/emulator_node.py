@@ -18,11 +18,11 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+
 from stvtol_common.entry import run_node
 from stvtol_common.params import ParameterError, ParamSpec, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock, nanoseconds_to_stamp, stamp_to_nanoseconds
-
 from stvtol_mocap_bridge.emulator_core import (
     EmulatorConfig,
     MocapEmulator,

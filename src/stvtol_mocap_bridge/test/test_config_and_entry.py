@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 from rclpy.parameter import Parameter
+
 from stvtol_mocap_bridge.bridge_node import MocapBridgeNode
 from stvtol_mocap_bridge.emulator_node import MocapEmulatorNode
 

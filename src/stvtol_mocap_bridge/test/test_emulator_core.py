@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+
 from stvtol_common.frames import pitch_to_quaternion
 from stvtol_mocap_bridge.emulator_core import (
     EmulatorConfig,

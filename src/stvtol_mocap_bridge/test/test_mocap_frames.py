@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+
 from stvtol_common.frames import pitch_to_quaternion, quaternion_to_pitch
 from stvtol_mocap_bridge.mocap_frames import mocap_to_ned, ned_to_mocap
 

@@ -20,6 +20,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from scipy.spatial.transform import Rotation
+
 from stvtol_common.frames import BASE_LINK_FRD, MAP_NED, pitch_to_quaternion
 from stvtol_common.params import ParameterError
 from stvtol_common.qos import lockstep_qos

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+
 from stvtol_common.frames import pitch_to_quaternion
+from stvtol_mocap_bridge import cv_filter
 from stvtol_mocap_bridge.emulator_core import EmulatorConfig, MocapEmulator
 from stvtol_mocap_bridge.mocap_frames import ned_to_mocap
 from stvtol_mocap_bridge.pose_estimator import EstimatorConfig, MocapPoseEstimator, Verdict
-
-from stvtol_mocap_bridge import cv_filter
 
 PERIOD_NS = 5_000_000  # 200 Hz
 DT = PERIOD_NS / 1e9

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from stvtol_common.frames import pitch_to_quaternion
 from stvtol_mocap_bridge.emulator_core import EmulatorConfig, MocapEmulator
 from stvtol_mocap_bridge.pose_estimator import MocapPoseEstimator

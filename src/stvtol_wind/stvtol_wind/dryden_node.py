@@ -31,12 +31,12 @@ from geometry_msgs.msg import AccelStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import NANOSECONDS_PER_SECOND, stamp_to_nanoseconds
-
 from stvtol_wind.dryden_wind import SHAPING_CHOICES, DrydenWind, DrydenWindParameters
 from stvtol_wind.lumped import D_Q, D_W, LumpedDryden, LumpedDrydenParameters
 from stvtol_wind.node_support import FaultCounters, declare_checked, odometry_position_velocity

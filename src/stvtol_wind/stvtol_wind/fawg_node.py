@@ -33,12 +33,12 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension, MultiArrayLayout
 from std_srvs.srv import Trigger
+
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import stamp_to_nanoseconds
-
 from stvtol_wind.fawg_generator import FanArraySettings, FanArrayWindGenerator, FanCommand
 from stvtol_wind.fawg_geometry import FanArrayGeometry
 from stvtol_wind.fawg_profile import BUILTIN_PROFILES, load_profile

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from scipy.spatial.transform import Rotation
+
 from stvtol_common.params import ParameterError, ParamSpec, declare
 
 #: Period of throttled warnings [s].

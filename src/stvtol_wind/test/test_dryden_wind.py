@@ -4,6 +4,7 @@ first-order option's autocorrelation, frames, reproducibility (DESIGN.md §6).""
 import numpy as np
 import pytest
 import scipy.signal
+
 from stvtol_wind.dryden_wind import DrydenWind, DrydenWindParameters
 from stvtol_wind.mil8785c import low_altitude_scales
 from stvtol_wind.shaping_filters import (

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from stvtol_wind.fawg_flow import FanJetFlow
 from stvtol_wind.fawg_generator import FanArraySettings, FanArrayWindGenerator
 from stvtol_wind.fawg_geometry import FanArrayGeometry

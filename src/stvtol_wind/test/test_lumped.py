@@ -3,6 +3,7 @@ batch reproducibility, parameter validation (DESIGN.md §6 lumped mode)."""
 
 import numpy as np
 import pytest
+
 from stvtol_wind.lumped import D_Q, D_W, LumpedDryden, LumpedDrydenParameters
 
 PARAMS = LumpedDrydenParameters(sigma_q=1.5, length_q=5.0, sigma_w=0.4, length_w=10.0,

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from stvtol_wind.mil8785c import FEET_TO_METRES, low_altitude_scales
 
 W20 = 10.0  # m/s → σ_w = 0.1·W20 = 1.0 m/s at any altitude

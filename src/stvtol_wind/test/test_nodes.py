@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float32MultiArray
 from std_srvs.srv import Trigger
+
 from stvtol_common.params import ParameterError
 from stvtol_common.qos import lockstep_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
