@@ -42,13 +42,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import Imu, JointState
-from std_msgs.msg import Header
+from std_msgs.msg import Header, String
 
 from stvtol_common.entry import EXIT_FAILURE, RunFinished, run_node
 from stvtol_common.frames import BASE_LINK_FRD, HOVER_PITCH, MAP_NED
 from stvtol_common.lockstep import TickMailbox
 from stvtol_common.params import ParamSpec, attach_validator, declare
-from stvtol_common.qos import lockstep_qos, stream_qos
+from stvtol_common.qos import latched_qos, lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.imu import ImuModel, ImuNoise
@@ -61,6 +61,7 @@ ODOM_TOPIC = "/stvtol/ground_truth/odom"
 DISTURBANCE_TOPIC = "/stvtol/ground_truth/disturbance"
 IMU_TOPIC = "/stvtol/imu"
 STATUS_TOPIC = "/stvtol/plant/status"
+RUN_INFO_TOPIC = "/stvtol/run/info"
 
 PARAMETERS = (
     ParamSpec("mode", "lockstep", "Timing: lockstep (plant owns time) or realtime (wall timer).",
@@ -85,6 +86,8 @@ PARAMETERS = (
               read_only=True, array_type=Parameter.Type.STRING_ARRAY),
     ParamSpec("wait_for_subscribers", [ODOM_TOPIC], "Outputs that need subscribers before tick "
               "0, as 'topic' or 'topic:count'.", read_only=True),
+    ParamSpec("wait_for_run_info", False, "Hold tick 0 until /stvtol/run/info arrives (the graph "
+              "runner publishes it once the whole graph is connected).", read_only=True),
     ParamSpec("start_timeout_s", 30.0, "Wall time [s] to wait for the graph to connect.",
               0.1, 3600.0),
     ParamSpec("input_timeout_s", 5.0, "Lockstep: wall time [s] to wait for a tick's inputs.",
@@ -204,6 +207,10 @@ class PlantNode(Node):
             self.input_subs[topic] = self.create_subscription(
                 AccelStamped, topic, lambda m, t=topic: self._on_lumped(t, m), reliable)
 
+        self.run_info: str | None = None
+        if cfg["wait_for_run_info"]:
+            self.create_subscription(String, RUN_INFO_TOPIC, self._on_run_info, latched_qos())
+
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.started = False
         self.finished = False
@@ -231,7 +238,12 @@ class PlantNode(Node):
             have = self.count_subscribers(topic)
             if have < count:
                 missing.append(f"{topic} ({have}/{count} subscribers)")
+        if self.config["wait_for_run_info"] and self.run_info is None:
+            missing.append(f"{RUN_INFO_TOPIC} (not yet published)")
         return missing
+
+    def _on_run_info(self, message: String) -> None:
+        self.run_info = message.data
 
     def _try_start(self) -> None:
         if self.finished:

@@ -252,3 +252,27 @@ def test_wrong_params_file_is_refused_with_the_key(ros_context, tmp_path):
     vehicle.write_text("mass: {value: 0.359, unit: kg, source: paper}\n")
     with pytest.raises(ValueError, match="missing parameter"):
         make_plant(ros_context, vehicle_file=str(vehicle))
+
+
+def test_plant_waits_for_the_run_info_when_asked(ros_context):
+    from std_msgs.msg import String
+
+    from stvtol_common.qos import latched_qos
+
+    plant = make_plant(ros_context, wait_for_run_info=True, start_timeout_s=0.6)
+    commander = Commander(ros_context, trim_command(plant))
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 1 and "/stvtol/run/info (not yet published)" in finished.reason
+    assert commander.odom_stamps == []  # no tick went out
+
+    plant = make_plant(ros_context, wait_for_run_info=True)
+    commander = Commander(ros_context, trim_command(plant))
+    runner = Node("runner", context=ros_context)
+    info = runner.create_publisher(String, "/stvtol/run/info", latched_qos())
+    info.publish(String(data="scenario: test"))  # latched: reaches the plant whenever it joins
+    try:
+        finished = spin_pair(ros_context, plant, commander)
+    finally:
+        runner.destroy_node()
+    assert finished.status == 0 and plant.run_info == "scenario: test"
+    assert len(commander.odom_stamps) == 50
