@@ -23,10 +23,6 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
-from stvtol_common.entry import RunFinished, run_node
-from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
-from stvtol_common.qos import LOCKSTEP_DEPTH, lockstep_qos
-from stvtol_common.timing import nanoseconds_to_stamp
 
 from stvtol_bringup.contract import parse_remappings
 from stvtol_bringup.playback import (
@@ -37,6 +33,10 @@ from stvtol_bringup.playback import (
     due_offset_ns,
 )
 from stvtol_bringup.ros_types import import_message_type
+from stvtol_common.entry import RunFinished, run_node
+from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
+from stvtol_common.qos import LOCKSTEP_DEPTH, lockstep_qos
+from stvtol_common.timing import nanoseconds_to_stamp
 
 SPECS = (
     ParamSpec("bag", "", "Bag directory to play (required).", read_only=True),

@@ -27,9 +27,6 @@ from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
-from stvtol_common.entry import EXIT_INTERRUPTED, EXIT_OK, run_node
-from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
-from stvtol_common.qos import LOCKSTEP_DEPTH, latched_qos, lockstep_qos
 
 from stvtol_bringup.bag_writer import COMPRESSIONS, BagWriter, qos_dict
 from stvtol_bringup.contract import (
@@ -42,6 +39,9 @@ from stvtol_bringup.contract import (
 )
 from stvtol_bringup.msgdefs import MessageDefinitions, UnknownMessageType
 from stvtol_bringup.ros_types import import_message_type
+from stvtol_common.entry import EXIT_INTERRUPTED, EXIT_OK, run_node
+from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
+from stvtol_common.qos import LOCKSTEP_DEPTH, latched_qos, lockstep_qos
 
 #: Most queued samples one callback takes from its subscription (see Recorder._drain).
 DRAIN_LIMIT = 500

@@ -1,0 +1,146 @@
+"""player: schedule arithmetic, selection/remapping, and playback over real DDS."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+from bringup_helpers import pose_stamped, serialize, spin_until, stamp, write_bag
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from stvtol_bringup.playback import BagOpenError, BagSource, bag_time_at, due_offset_ns
+from stvtol_bringup.player import Player
+from stvtol_common.params import ParameterError
+from stvtol_common.qos import latched_qos, lockstep_qos
+from stvtol_common.timing import stamp_to_nanoseconds
+
+T0 = 5_000_000_000  # bag log times start at 5 s
+STEP = 200_000_000  # one setpoint every 0.2 s
+COUNT = 6
+
+
+def flight_bag(directory: Path) -> tuple[Path, list[bytes]]:
+    """Setpoints at T0 + k·0.2 s (x = k), a recorded /clock (at 12345 s) and the run info."""
+    setpoints = [pose_stamped(k * STEP, float(k)) for k in range(COUNT)]
+    messages = [("/stvtol/run/info", "std_msgs/msg/String", T0,
+                 serialize("std_msgs/msg/String", data="scenario: replay"))]
+    for k in range(COUNT):
+        messages.append(("/stvtol/setpoint", "geometry_msgs/msg/PoseStamped", T0 + k * STEP,
+                         setpoints[k]))
+        messages.append(("/clock", "rosgraph_msgs/msg/Clock", T0 + k * STEP + 1,
+                         serialize("rosgraph_msgs/msg/Clock", clock=stamp(12_345_000_000_000))))
+    return write_bag(directory, messages, latched=["/stvtol/run/info"]), setpoints
+
+
+def test_schedule_arithmetic():
+    assert due_offset_ns(T0 + 1_000_000_000, T0, 2.0) == 500_000_000
+    assert due_offset_ns(T0 + 300, T0, 0.5) == 600
+    assert bag_time_at(500_000_000, T0, 2.0) == T0 + 1_000_000_000
+
+
+def test_source_selection_remapping_and_offset(tmp_path):
+    bag, setpoints = flight_bag(tmp_path / "bag")
+    source = BagSource(bag, ["/stvtol/setpoint"], {"/stvtol/setpoint": "/replay/setpoint"})
+    assert list(source.topics) == ["/stvtol/setpoint"]
+    items = list(source.items(start_offset_s=0.5))
+    assert [i.bag_time_ns for i in items] == [T0 + k * STEP for k in range(3, COUNT)]
+    assert {i.topic for i in items} == {"/replay/setpoint"}
+    assert [i.data for i in items] == setpoints[3:]
+    everything = BagSource(bag, exclude=["/clock"])
+    assert set(everything.topics) == {"/stvtol/setpoint", "/stvtol/run/info"}
+    assert everything.topics["/stvtol/run/info"].transient_local
+    with pytest.raises(BagOpenError, match="no recorded topic matches"):
+        BagSource(bag, ["/nothing"])
+    with pytest.raises(BagOpenError, match="no such bag"):
+        BagSource(tmp_path / "absent")
+    (tmp_path / "half").mkdir()
+    with pytest.raises(BagOpenError, match="stvtol-bag repair"):
+        BagSource(tmp_path / "half")
+
+
+def make_player(context: object, bag: Path, **params: object) -> Player:
+    overrides = [Parameter("bag", value=str(bag)), Parameter("exit_on_end", value=False),
+                 Parameter("start_delay_s", value=0.0), Parameter("wait_for_subscribers", value=1)]
+    overrides += [Parameter(name, value=value) for name, value in params.items()]
+    return Player(context=context, parameter_overrides=overrides)
+
+
+@pytest.mark.ros
+def test_playback_timing_rate_and_remapping(ros_context, tmp_path):
+    bag, setpoints = flight_bag(tmp_path / "bag")
+    player = make_player(ros_context, bag, rate=2.0, topics=["/stvtol/setpoint"],
+                         remappings=["/stvtol/setpoint:=/replay/setpoint"])
+    listener = Node("listener", context=ros_context)
+    arrivals: list[tuple[int, bytes]] = []
+    originals: list[bytes] = []
+    listener.create_subscription(PoseStamped, "/replay/setpoint",
+                                 lambda raw: arrivals.append((time.monotonic_ns(), raw)),
+                                 lockstep_qos(), raw=True)
+    listener.create_subscription(PoseStamped, "/stvtol/setpoint",
+                                 lambda raw: originals.append(raw), lockstep_qos(), raw=True)
+    listener.create_subscription(String, "/stvtol/run/info", lambda raw: originals.append(raw),
+                                 latched_qos(), raw=True)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(player)
+    executor.add_node(listener)
+    assert spin_until(executor, lambda: player.done, timeout_s=8.0)
+    assert spin_until(executor, lambda: len(arrivals) == COUNT)
+    # The recorded CDR bytes arrive unchanged, on the remapped topic only.
+    assert [raw for _, raw in arrivals] == setpoints
+    assert originals == []
+    # Original spacing 0.2 s at rate 2 → 0.1 s. Tolerance ±40 ms per gap: 1 ms scheduler poll
+    # plus one shared-core executor turn; the exact arithmetic is tested above.
+    gaps = [(b - a) / 1e9 for (a, _), (b, _) in zip(arrivals, arrivals[1:], strict=False)]
+    assert all(abs(gap - 0.1) < 0.04 for gap in gaps), gaps
+    total = (arrivals[-1][0] - arrivals[0][0]) / 1e9
+    assert abs(total - 0.5) < 0.05, total
+    for node in (player, listener):
+        node.destroy_node()
+
+
+@pytest.mark.ros
+def test_loop_and_generated_clock(ros_context, tmp_path):
+    bag, _ = flight_bag(tmp_path / "bag")
+    player = make_player(ros_context, bag, rate=4.0, loop=True, publish_clock=True,
+                         clock_rate_hz=200.0)
+    listener = Node("listener", context=ros_context)
+    setpoints: list[float] = []
+    clocks: list[int] = []
+    infos: list[str] = []
+    listener.create_subscription(PoseStamped, "/stvtol/setpoint",
+                                 lambda m: setpoints.append(m.pose.position.x), lockstep_qos())
+    listener.create_subscription(Clock, "/clock",
+                                 lambda m: clocks.append(stamp_to_nanoseconds(m.clock)),
+                                 lockstep_qos())
+    listener.create_subscription(String, "/stvtol/run/info", lambda m: infos.append(m.data),
+                                 latched_qos())
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(player)
+    executor.add_node(listener)
+    assert spin_until(executor, lambda: len(setpoints) >= 2 * COUNT + 1, timeout_s=8.0)
+    assert player.loops >= 2 and not player.done
+    assert setpoints[: 2 * COUNT] == [float(k) for k in range(COUNT)] * 2
+    assert infos and infos[0] == "scenario: replay"
+    # Generated /clock carries bag time; the recorded /clock (12345 s) is not replayed.
+    assert clocks and all(T0 <= c <= T0 + (COUNT - 1) * STEP + 1 for c in clocks)
+    first_loop = clocks[: clocks.index(max(clocks)) + 1]
+    assert first_loop == sorted(first_loop)
+    for node in (player, listener):
+        node.destroy_node()
+
+
+@pytest.mark.ros
+def test_bad_player_parameters(ros_context, tmp_path):
+    with pytest.raises(ParameterError, match="'bag'.*no such bag directory"):
+        make_player(ros_context, tmp_path / "absent")
+    bag, _ = flight_bag(tmp_path / "bag")
+    with pytest.raises(ParameterError, match="remappings.*'/a-/b'"):
+        make_player(ros_context, bag, remappings=["/a-/b"])
+    with pytest.raises(ParameterError, match="'bag' = ''"):
+        Player(context=ros_context)
