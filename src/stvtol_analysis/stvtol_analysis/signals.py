@@ -1,0 +1,184 @@
+"""Turn a run's streams into aligned signals on the ground-truth timeline (DESIGN.md §3 fields).
+
+States (longitudinal): X = x_NED [m], u = ẋ [m/s], θ = pitch [rad] (0 = nose horizontal,
+hover π/2), q = pitch rate [rad/s], Z = z_NED [m], w = ż [m/s].
+
+* truth: ``/stvtol/ground_truth/odom`` — position NED, θ from the body FRD→NED quaternion
+  (``stvtol_common.frames.quaternion_to_pitch``), (u, ·, w) = R(quat)·v_body, q = ω_body,y.
+* estimate: ``/stvtol/observer/state`` — x̂, ẑ from position, θ̂ from the quaternion, û, ŵ from
+  twist.linear.x/z (inertial NED), q̂ = twist.angular.y.
+* reference: ``/stvtol/controller/reference`` (same field layout) when recorded; otherwise the
+  setpoint position for X and Z with u_r = w_r = q_r = 0 and θ_r = π/2 (hover attitude, marked
+  "assumed" in the report).
+* disturbance (truth and estimate, AccelStamped): d_u = linear.x [m/s²], d_q = angular.y
+  [rad/s²], d_w = linear.z [m/s²].
+
+Tick streams are joined by stamp with a hold of at most one ground-truth period (exact in
+lockstep); the setpoint is held indefinitely.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from stvtol_analysis.align import hold_align
+from stvtol_analysis.bag_reader import (
+    GROUND_TRUTH,
+    OBSERVER_DISTURBANCE,
+    OBSERVER_STATE,
+    REFERENCE,
+    SETPOINT,
+    TRUE_DISTURBANCE,
+    RunStreams,
+    Series,
+)
+from stvtol_analysis.errors import AnalysisInputError
+from stvtol_common.frames import HOVER_PITCH, quaternion_to_pitch
+
+STATES = ("X", "u", "theta", "q", "Z", "w")
+DISTURBANCES = ("d_u", "d_q", "d_w")
+Array = NDArray[np.float64]
+
+
+@dataclass
+class RunSignals:
+    """Aligned signals of one run; every array has the ground-truth length N."""
+
+    path: Path
+    label: str
+    seed: Any
+    run_info: dict[str, Any]
+    stamps_ns: NDArray[np.int64]
+    t: Array
+    truth: dict[str, Array]
+    reference: dict[str, Array]
+    reference_source: dict[str, str]
+    estimate: dict[str, Array] = field(default_factory=dict)
+    true_disturbance: dict[str, Array] = field(default_factory=dict)
+    estimated_disturbance: dict[str, Array] = field(default_factory=dict)
+    position: Array | None = None
+    target: Array | None = None
+
+
+def _pitch(path: Path, topic: str, quaternions: Array) -> Array:
+    finite = np.all(np.isfinite(quaternions), axis=1)
+    norms = np.linalg.norm(quaternions, axis=1)
+    if np.any(finite & (norms < 1e-9)):
+        raise AnalysisInputError(path, f"{topic}: zero-norm orientation quaternion")
+    pitch = np.full(quaternions.shape[0], np.nan)
+    if np.any(finite):
+        pitch[finite] = quaternion_to_pitch(quaternions[finite])
+    return pitch
+
+
+def _odometry_states(path: Path, topic: str, series: Series, body_velocity: bool) -> dict:
+    f = series.fields
+    velocity = f["linear"]
+    if body_velocity:
+        finite = np.all(np.isfinite(f["orientation"]), axis=1) & np.all(np.isfinite(velocity), 1)
+        ned = np.full_like(velocity, np.nan)
+        if np.any(finite):
+            ned[finite] = Rotation.from_quat(f["orientation"][finite]).apply(velocity[finite])
+        velocity = ned
+    return {
+        "X": f["position"][:, 0],
+        "u": velocity[:, 0],
+        "theta": _pitch(path, topic, f["orientation"]),
+        "q": f["angular"][:, 1],
+        "Z": f["position"][:, 2],
+        "w": velocity[:, 2],
+    }
+
+
+def _disturbance(series: Series) -> dict[str, Array]:
+    return {
+        "d_u": series.fields["linear"][:, 0],
+        "d_q": series.fields["angular"][:, 1],
+        "d_w": series.fields["linear"][:, 2],
+    }
+
+
+def default_label(streams: RunStreams) -> str:
+    """Run label: run info ``label``, else ``scenario`` (+ observer/controller), else dir name."""
+    info = streams.run_info
+    if isinstance(info.get("label"), str) and info["label"]:
+        return info["label"]
+    parts = [str(info["scenario"])] if info.get("scenario") else []
+    params = info.get("parameters") if isinstance(info.get("parameters"), dict) else {}
+    for key in ("controller", "observer"):
+        value = params.get(key) or info.get(key)
+        if isinstance(value, dict):
+            value = value.get("type") or value.get("kind")
+        if isinstance(value, str) and value:
+            parts.append(value)
+    return "/".join(parts) if parts else streams.path.name
+
+
+def build_signals(
+    streams: RunStreams, label: str | None = None, max_age_ns: int | None = None
+) -> RunSignals:
+    """Align every stream of ``streams`` onto the ground-truth stamps."""
+    path = streams.path
+    truth_series = streams.series[GROUND_TRUTH]
+    stamps = truth_series.stamps
+    if max_age_ns is None:
+        max_age_ns = int(np.median(np.diff(stamps))) if len(stamps) > 1 else 0
+    t = (stamps - stamps[0]) / 1e9
+    truth = _odometry_states(path, GROUND_TRUTH, truth_series, body_velocity=True)
+
+    def aligned(series: Series, values: dict[str, Array], hold: int | None) -> dict[str, Array]:
+        return {k: hold_align(stamps, series.stamps, v, hold) for k, v in values.items()}
+
+    reference: dict[str, Array]
+    source: dict[str, str]
+    position = truth_series.fields["position"]
+    target = None
+    if streams.has(SETPOINT):
+        setpoint = streams.series[SETPOINT]
+        target = hold_align(stamps, setpoint.stamps, setpoint.fields["position"], None)
+    if streams.has(REFERENCE):
+        series = streams.series[REFERENCE]
+        reference = aligned(series, _odometry_states(path, REFERENCE, series, False), max_age_ns)
+        source = dict.fromkeys(STATES, "controller reference")
+    elif target is not None:
+        zeros = np.where(np.isfinite(target[:, 0]), 0.0, np.nan)
+        reference = {"X": target[:, 0], "u": zeros, "theta": zeros + HOVER_PITCH, "q": zeros,
+                     "Z": target[:, 2], "w": zeros}
+        source = {"X": "setpoint", "Z": "setpoint", "u": "0 (hover, assumed)",
+                  "w": "0 (hover, assumed)", "q": "0 (hover, assumed)",
+                  "theta": "π/2 (hover, assumed)"}
+    else:
+        reference = {k: np.full(len(stamps), np.nan) for k in STATES}
+        source = dict.fromkeys(STATES, "none recorded")
+    signals = RunSignals(
+        path=path,
+        label=label or default_label(streams),
+        seed=streams.run_info.get("seed"),
+        run_info=streams.run_info,
+        stamps_ns=stamps,
+        t=t,
+        truth=truth,
+        reference=reference,
+        reference_source=source,
+        position=position,
+        target=target,
+    )
+    if streams.has(OBSERVER_STATE):
+        series = streams.series[OBSERVER_STATE]
+        signals.estimate = aligned(
+            series, _odometry_states(path, OBSERVER_STATE, series, False), max_age_ns)
+    if streams.has(TRUE_DISTURBANCE):
+        signals.true_disturbance = aligned(
+            streams.series[TRUE_DISTURBANCE], _disturbance(streams.series[TRUE_DISTURBANCE]),
+            max_age_ns)
+    if streams.has(OBSERVER_DISTURBANCE):
+        signals.estimated_disturbance = aligned(
+            streams.series[OBSERVER_DISTURBANCE],
+            _disturbance(streams.series[OBSERVER_DISTURBANCE]), max_age_ns)
+    return signals
