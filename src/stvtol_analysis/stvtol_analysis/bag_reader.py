@@ -8,12 +8,17 @@ wrong type, a bag without stvtol ground truth — raise :class:`AnalysisInputErr
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+from mcap.exceptions import McapError
+from mcap.records import Message as McapMessage
+from mcap.records import Statistics
+from mcap.stream_reader import CRCValidationError, StreamReader
 from numpy.typing import NDArray
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
@@ -125,10 +130,42 @@ def _check_directory(path: Path) -> Path:
     return path
 
 
+def verify_mcap(mcap_file: Path) -> int:
+    """Walk every record of ``mcap_file`` with the mcap library, checking CRCs and structure.
+
+    rosbags reads messages through the summary's indexes and does not notice damaged data in
+    between, so this pass runs first: it fails on a bad record, a chunk whose CRC does not
+    match, or a message count that differs from the file's statistics record. Returns the
+    number of messages.
+    """
+    messages = 0
+    statistics: int | None = None
+    try:
+        with open(mcap_file, "rb") as stream:
+            for record in StreamReader(stream, validate_crcs=True).records:
+                if isinstance(record, McapMessage):
+                    messages += 1
+                elif isinstance(record, Statistics):
+                    statistics = int(record.message_count)
+    except (McapError, CRCValidationError, struct.error, ValueError, UnicodeDecodeError,
+            IndexError, KeyError, MemoryError, OverflowError) as error:
+        problem = f"{type(error).__name__}: {error}".rstrip(": ")
+        raise AnalysisInputError(
+            mcap_file, f"truncated or corrupted MCAP file ({problem}); if the recorder was "
+            "killed, run 'stvtol-bag repair' on the bag directory") from None
+    if statistics is not None and statistics != messages:
+        raise AnalysisInputError(
+            mcap_file, f"corrupted MCAP file: {messages} readable messages but the statistics "
+            f"record says {statistics}")
+    return messages
+
+
 def load_run(path: str | Path) -> RunStreams:
     """Read the analysis topics of the bag at ``path``; raises AnalysisInputError."""
     bag = _check_directory(Path(path))
     mcap_name = next(iter(sorted(bag.glob("*.mcap"))), bag)
+    for mcap_file in sorted(bag.glob("*.mcap")):
+        verify_mcap(mcap_file)
     streams = RunStreams(bag)
     rows: dict[str, tuple[list[int], dict[str, list[list[float]]]]] = {}
     try:

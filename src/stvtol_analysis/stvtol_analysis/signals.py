@@ -79,6 +79,7 @@ def _pitch(path: Path, topic: str, quaternions: Array) -> Array:
 
 def _odometry_states(path: Path, topic: str, series: Series, body_velocity: bool) -> dict:
     f = series.fields
+    theta = _pitch(path, topic, f["orientation"])
     velocity = f["linear"]
     if body_velocity:
         finite = np.all(np.isfinite(f["orientation"]), axis=1) & np.all(np.isfinite(velocity), 1)
@@ -89,7 +90,7 @@ def _odometry_states(path: Path, topic: str, series: Series, body_velocity: bool
     return {
         "X": f["position"][:, 0],
         "u": velocity[:, 0],
-        "theta": _pitch(path, topic, f["orientation"]),
+        "theta": theta,
         "q": f["angular"][:, 1],
         "Z": f["position"][:, 2],
         "w": velocity[:, 2],
