@@ -1,0 +1,216 @@
+"""The flight controller core: prefilters, outer loop, ESMC or PID, lateral hold, allocation.
+
+One :meth:`FlightController.step` per tick (DESIGN.md §8):
+
+1. the position setpoint (x_d, z_d) passes the position prefilter → (x_r, u_r), (z_r, w_r, ẇ_r);
+2. the shared horizontal loop gives θ_d, which the pitch prefilter turns into (θ_r, q_r, q̇_r);
+3. ``law`` = ``esmc``: ESMC on the observer estimate x̂ and d̂; ``pid``: the PID cascade on the
+   measurement (θ, q from the gyro, z, w), both with B evaluated where the vehicle is;
+4. roll/yaw hold (6-DOF only, when an attitude quaternion is given);
+5. allocation with saturation that protects the longitudinal channel.
+
+The horizontal pair (x, u) always comes from the measurement, for both laws, so the outer loop
+sees the same inputs whichever inner law runs. Batch-ready: every array has a leading batch
+shape.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from stvtol_control.allocation import ActuatorLimits, allocate
+from stvtol_control.esmc import ESMC, EsmcGains
+from stvtol_control.lateral import LateralGains, LateralPID, roll_yaw_errors
+from stvtol_control.model import ChannelModel, full_state
+from stvtol_control.pid import PIDCascade, PidGains
+from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
+from stvtol_control.reference import SecondOrderPrefilter
+
+Array = NDArray[np.float64]
+
+CONTROL_LAWS = ("esmc", "pid")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything the controller core needs; PID gains default to the bandwidth-matching rule."""
+
+    law: str = "esmc"
+    dt: float = 0.005
+    esmc: EsmcGains = field(default_factory=EsmcGains)
+    pid: PidGains | None = None
+    position: PositionLoopGains = field(default_factory=PositionLoopGains)
+    lateral: LateralGains = field(default_factory=LateralGains)
+    limits: ActuatorLimits = field(default_factory=ActuatorLimits)
+    position_prefilter_omega: float = 2.0  # [rad/s] for x and z
+    pitch_prefilter_omega: float = 15.0  # [rad/s]
+
+    def __post_init__(self) -> None:
+        if self.law not in CONTROL_LAWS:
+            raise ValueError(f"control law '{self.law}' is not one of {list(CONTROL_LAWS)}")
+        if not self.dt > 0.0:
+            raise ValueError(f"controller period {self.dt} s must be > 0")
+
+    @property
+    def pid_gains(self) -> PidGains:
+        """The PID gains in force (explicit, or matched to the ESMC's bandwidth)."""
+        return self.pid if self.pid is not None else PidGains.matched_to(self.esmc)
+
+
+@dataclass(frozen=True)
+class ControllerInputs:
+    """One tick's inputs (arrays with the batch shape in front).
+
+    ``position`` (x, z) [m] and ``velocity`` (u, w) [m/s] NED, ``pitch`` θ [rad] and
+    ``pitch_rate`` q [rad/s] are the measurement; ``estimate`` (θ̂, ẑ, q̂, ŵ) and
+    ``disturbance`` (d̂_q, d̂_w) come from the observer (ESMC only); ``quaternion`` (x, y, z, w)
+    and ``body_rates`` (p, q, r) enable the roll/yaw hold.
+    """
+
+    setpoint: ArrayLike
+    position: ArrayLike
+    velocity: ArrayLike
+    pitch: ArrayLike
+    pitch_rate: ArrayLike
+    estimate: ArrayLike | None = None
+    disturbance: ArrayLike | None = None
+    quaternion: ArrayLike | None = None
+    body_rates: ArrayLike | None = None
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """Command [δ_L, δ_R, σ_L, σ_R], reference (x_r, z_r, u_r, w_r, θ_r, q_r), s, saturation."""
+
+    command: Array
+    reference: Array
+    sliding: Array
+    saturated: Array
+    longitudinal_unsaturated: Array
+
+
+class FlightController:
+    """Batch controller; see the module docstring."""
+
+    def __init__(self, model: ChannelModel, config: ControllerConfig,
+                 batch_shape: tuple[int, ...] = ()) -> None:
+        self.model = model
+        self.config = config
+        self.batch_shape = tuple(batch_shape)
+        self.law = config.law
+        trim = model.trim
+        self.trim_input = np.array([trim.deflection, trim.throttle])
+        self.esmc = ESMC(model, config.esmc)
+        self.pid = PIDCascade(config.pid_gains, self.trim_input, self.batch_shape)
+        self.position_loop = HorizontalPositionLoop(config.position, trim.pitch, self.batch_shape)
+        self.lateral = LateralPID(config.lateral, self.batch_shape)
+        zeros2 = np.zeros(self.batch_shape + (2,))
+        self.position_filter = SecondOrderPrefilter(
+            np.full(self.batch_shape + (2,), config.position_prefilter_omega), config.dt, zeros2)
+        self.pitch_filter = SecondOrderPrefilter(
+            np.full(self.batch_shape, config.pitch_prefilter_omega), config.dt,
+            np.full(self.batch_shape, trim.pitch))
+        self.previous_input = np.broadcast_to(self.trim_input, self.batch_shape + (2,)).copy()
+        self.last_command = np.broadcast_to(
+            np.array([trim.deflection, trim.deflection, trim.throttle, trim.throttle]),
+            self.batch_shape + (4,)).copy()
+
+    def reset(self, position: ArrayLike, pitch: ArrayLike,
+              command: ArrayLike | None = None) -> None:
+        """Start at rest: references at (x, z) and θ, integrators 0, u_p from ``command``."""
+        shape = self.batch_shape
+        self.position_filter.reset(np.broadcast_to(np.asarray(position, float), shape + (2,)))
+        self.pitch_filter.reset(np.broadcast_to(np.asarray(pitch, float), shape))
+        self.position_loop.reset(0.0)
+        self.pid.reset(0.0)
+        self.lateral.integral = np.zeros(shape + (2,))
+        if command is not None:
+            self.last_command = np.broadcast_to(np.asarray(command, float), shape + (4,)).copy()
+            c = self.last_command
+            self.previous_input = np.stack([0.5 * (c[..., 0] + c[..., 1]),
+                                            0.5 * (c[..., 2] + c[..., 3])], axis=-1)
+
+    def set_law(self, law: str, inputs: ControllerInputs | None = None) -> None:
+        """Switch the inner law; to PID bumplessly (∫e chosen to continue the last command)."""
+        if law not in CONTROL_LAWS:
+            raise ValueError(f"control law '{law}' is not one of {list(CONTROL_LAWS)}")
+        if law == "pid" and self.law != "pid" and inputs is not None:
+            ref = self.pitch_filter.state[..., 0], self.position_filter.state[..., 1, 0]
+            rate = self.pitch_filter.state[..., 1], self.position_filter.state[..., 1, 1]
+            y = np.stack([np.asarray(inputs.pitch, float),
+                          np.asarray(inputs.position, float)[..., 1]], axis=-1)
+            ydot = np.stack([np.asarray(inputs.pitch_rate, float),
+                             np.asarray(inputs.velocity, float)[..., 1]], axis=-1)
+            gain = self._pid_input_gain(inputs)
+            self.pid.bumpless_from(self.previous_input, y, ydot, np.stack(ref, -1),
+                                   np.stack(rate, -1), gain)
+        self.law = law
+
+    def _measured_state(self, inputs: ControllerInputs) -> Array:
+        position = np.asarray(inputs.position, float)
+        velocity = np.asarray(inputs.velocity, float)
+        x1 = np.stack([np.asarray(inputs.pitch, float), position[..., 1]], axis=-1)
+        x2 = np.stack([np.asarray(inputs.pitch_rate, float), velocity[..., 1]], axis=-1)
+        horizontal = np.stack([position[..., 0], velocity[..., 0]], axis=-1)
+        return full_state(x1, x2, horizontal)
+
+    def _pid_input_gain(self, inputs: ControllerInputs) -> Array:
+        b = self.model.input_matrix(self._measured_state(inputs), self.previous_input)
+        gain = np.stack([b[..., 0, 0], b[..., 1, 1]], axis=-1)
+        # Keep the scheduled gain away from zero (sign kept): the PID never divides by ~0.
+        floor = 0.1 * np.abs(self._hover_gain())
+        return np.where(np.abs(gain) < floor, np.sign(self._hover_gain()) * floor, gain)
+
+    def _hover_gain(self) -> Array:
+        if not hasattr(self, "_hover_gain_cache"):
+            b = self.model.input_matrix(full_state(self.model.hover_x1, np.zeros(2)),
+                                        self.trim_input)
+            self._hover_gain_cache = np.array([b[0, 0], b[1, 1]])
+        return self._hover_gain_cache
+
+    def step(self, inputs: ControllerInputs, integrate: bool = True) -> ControllerOutput:
+        """One tick; ``integrate=False`` freezes the integrators (stale inputs)."""
+        cfg = self.config
+        dt = cfg.dt
+        position = np.asarray(inputs.position, float)
+        velocity = np.asarray(inputs.velocity, float)
+        setpoint = np.asarray(inputs.setpoint, float)
+        pos_r, vel_r, acc_r = self.position_filter.step(setpoint)
+        theta_d, _ = self.position_loop.step(position[..., 0], velocity[..., 0], pos_r[..., 0],
+                                             vel_r[..., 0], dt, integrate)
+        theta_r, q_r, qdot_r = self.pitch_filter.step(theta_d)
+        x1_ref = np.stack([theta_r, pos_r[..., 1]], axis=-1)
+        x2_ref = np.stack([q_r, vel_r[..., 1]], axis=-1)
+        x2_ref_rate = np.stack([qdot_r, acc_r[..., 1]], axis=-1)
+        measured_x1 = np.stack([np.asarray(inputs.pitch, float), position[..., 1]], axis=-1)
+        measured_x2 = np.stack([np.asarray(inputs.pitch_rate, float), velocity[..., 1]], axis=-1)
+        horizontal = np.stack([position[..., 0], velocity[..., 0]], axis=-1)
+        lam = np.asarray(cfg.esmc.lam, float)
+        if self.law == "esmc":
+            if inputs.estimate is None or inputs.disturbance is None:
+                raise ValueError("ESMC needs the observer estimate and disturbance")
+            u_lon, sliding = self.esmc.control(inputs.estimate, inputs.disturbance, x1_ref,
+                                               x2_ref, x2_ref_rate, self.previous_input,
+                                               horizontal)
+        else:
+            gain = self._pid_input_gain(inputs)
+            u_lon = self.pid.control(measured_x1, measured_x2, x1_ref, x2_ref, gain, dt,
+                                     integrate)
+            sliding = lam * (measured_x1 - x1_ref) + (measured_x2 - x2_ref)
+        lateral = None
+        if inputs.quaternion is not None and inputs.body_rates is not None:
+            angles = roll_yaw_errors(inputs.quaternion)
+            rates = np.asarray(inputs.body_rates, float)[..., [0, 2]]
+            lateral = self.lateral.control(angles, rates, dt, integrate)
+        allocation = allocate(u_lon, lateral, cfg.limits)
+        if self.law == "pid":
+            self.pid.note_saturation(u_lon, allocation.longitudinal)
+        self.previous_input = allocation.longitudinal
+        self.last_command = allocation.command
+        reference = np.stack([pos_r[..., 0], pos_r[..., 1], vel_r[..., 0], vel_r[..., 1],
+                              theta_r, q_r], axis=-1)
+        return ControllerOutput(allocation.command, reference, sliding, allocation.saturated,
+                                u_lon)

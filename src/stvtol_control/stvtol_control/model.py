@@ -1,0 +1,105 @@
+"""The control-oriented view of the nominal model (DESIGN.md §7, §8).
+
+Channels: x₁ = (θ, z), x₂ = (q, w), accelerations a = (q̇, ẇ), virtual inputs u = (δ, σ_T)
+(common deflection [rad], common throttle [0..1]). The nominal model of ``stvtol_dynamics``
+gives a(x, u), which is nonlinear in u. Two affine splits are used, one per job:
+
+* **Observers** split about a *fixed* reference input u₀ (the still-air hover trim):
+  f(x) = a(x, u₀) and the input effect b(x, u) = a(x, u) − a(x, u₀) (DESIGN's "B u"; exact, not
+  linearised). Then F = f(x) + d does not jump when the command changes, the Jacobians
+  J₁ = ∂f/∂x₁, J₂ = ∂f/∂x₂ are exactly ``state_jacobians(x, u₀)``, and d̂ = x̂₃ − f(x̂) is the
+  same quantity as the plant's ground truth d = (actual acceleration) − a(x, u_cmd).
+* **Controllers** (ESMC) split about the previous command u_p, where the vehicle is:
+  a(x, u) ≈ a(x, u_p) + B(x, u_p)(u − u_p), i.e. f_p(x) = a(x, u_p) − B(x, u_p) u_p and
+  B = ∂a/∂u at (x, u_p); solving for u is one Newton step per tick on the nonlinear model.
+
+Full nominal state: (x, z, u, w, θ, q) NED; the horizontal pair (x, u) is not estimated by the
+observers and comes from the measurement (``horizontal``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from stvtol_dynamics import layout as L
+from stvtol_dynamics.nominal import NominalLongitudinalModel
+from stvtol_dynamics.parameters import VehicleParameters
+from stvtol_dynamics.trim import hover_trim
+
+Array = NDArray[np.float64]
+
+#: Channel indices inside x₁, x₂, a and d̂.
+PITCH, ALTITUDE = 0, 1
+
+
+def full_state(x1: ArrayLike, x2: ArrayLike, horizontal: ArrayLike | None = None) -> Array:
+    """(x, z, u, w, θ, q) from x₁ = (θ, z), x₂ = (q, w) and horizontal (x, u) (default 0)."""
+    x1 = np.asarray(x1, dtype=float)
+    x2 = np.asarray(x2, dtype=float)
+    shape = np.broadcast_shapes(x1.shape, x2.shape)
+    state = np.zeros(shape[:-1] + (6,))
+    state[..., L.LON_PITCH] = x1[..., PITCH]
+    state[..., L.LON_Z] = x1[..., ALTITUDE]
+    state[..., L.LON_PITCH_RATE] = x2[..., PITCH]
+    state[..., L.LON_W] = x2[..., ALTITUDE]
+    if horizontal is not None:
+        h = np.asarray(horizontal, dtype=float)
+        state[..., L.LON_X] = h[..., 0]
+        state[..., L.LON_U] = h[..., 1]
+    return state
+
+
+class ChannelModel:
+    """a(x, u), f(x), b(x, u), B and J₁, J₂ on the (θ, z) channels, batched."""
+
+    def __init__(self, params: VehicleParameters, reference_input: ArrayLike | None = None) -> None:
+        self.params = params
+        self.nominal = NominalLongitudinalModel(params)
+        trim = hover_trim(params)
+        self.trim = trim
+        #: u₀ = (δ₀, σ₀): the observers' fixed split point (still-air hover trim by default).
+        self.reference_input: Array = (
+            np.array([trim.deflection, trim.throttle]) if reference_input is None
+            else np.asarray(reference_input, dtype=float)
+        )
+        #: Still-air hover state (θ₀, z=0, q=0, w=0) — where gains are designed.
+        self.hover_x1 = np.array([trim.pitch, 0.0])
+
+    def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
+        """a = (q̇, ẇ), shape (..., 2)."""
+        return self.nominal.channel_accelerations(state, inputs)
+
+    def split(self, state: ArrayLike, inputs: ArrayLike) -> tuple[Array, Array]:
+        """(f(x), b(x, u)) of the observers' split: f = a(x, u₀), b = a(x, u) − a(x, u₀).
+
+        One batched model call for both evaluations.
+        """
+        state = np.asarray(state, dtype=float)
+        inputs = np.asarray(inputs, dtype=float)
+        shape = np.broadcast_shapes(state.shape[:-1], inputs.shape[:-1])
+        both_inputs = np.empty(shape + (2, 2))
+        both_inputs[..., 0, :] = inputs
+        both_inputs[..., 1, :] = self.reference_input
+        values = self.accelerations(np.broadcast_to(state, shape + (6,))[..., None, :],
+                                    both_inputs)
+        f = values[..., 1, :]
+        return f, values[..., 0, :] - f
+
+    def split_and_jacobians(
+        self, state: ArrayLike, inputs: ArrayLike
+    ) -> tuple[Array, Array, Array, Array]:
+        """(f, b, J₁, J₂) with J₁ = ∂f/∂(θ, z), J₂ = ∂f/∂(q, w) at (x, u₀)."""
+        f, b = self.split(state, inputs)
+        shape = f.shape[:-1]
+        j1, j2 = self.nominal.state_jacobians(np.broadcast_to(state, shape + (6,)),
+                                              np.broadcast_to(self.reference_input, shape + (2,)))
+        return f, b, j1, j2
+
+    def input_matrix(self, state: ArrayLike, inputs: ArrayLike) -> Array:
+        """B = ∂a/∂u at (x, u), shape (..., 2, 2); rows (q̇, ẇ), columns (δ, σ_T)."""
+        return self.nominal.input_matrix(state, inputs)
+
+    def hover_jacobians(self) -> tuple[Array, Array]:
+        """(J₁, J₂) at the still-air hover trim: the operating point of the gain design."""
+        state = full_state(self.hover_x1, np.zeros(2))
+        return self.nominal.state_jacobians(state, self.reference_input)

@@ -1,0 +1,289 @@
+"""LESO, LESOF and SCFO on the two longitudinal channels (DESIGN.md §7), batch-ready.
+
+Common interface: ``update(y, u, dt, horizontal=None) -> (x̂, d̂)`` with
+
+* y = (θ, z) measured [rad, m], shape (..., 2); a row containing NaN means "no new
+  measurement this tick" (mocap divisor, dropout): that row only predicts;
+* u = (δ, σ_T), the command applied over the last period (the previous tick's command,
+  DESIGN.md §4);
+* horizontal = (x, u) [m, m/s] from the measurement (aerodynamics need the airspeed);
+* x̂ = (θ̂, ẑ, q̂, ŵ) and d̂ = (d̂_q, d̂_w) = x̂₃ − f(x̂₁, x̂₂) at the update instant.
+
+Model split (see :mod:`stvtol_control.model`): f(x) = a(x, u₀), b(x, u) = a(x, u) − a(x, u₀).
+One update at tick k (period Δt, forward Euler, then correction with the newest y_k):
+
+    predict   x̄₁ = x̂₁ + Δt x̂₂
+              x̄₂ = x̂₂ + Δt (x̂₃ + b(x̂, u))
+              x̄₃ = x̂₃ + Δt [J₁(x̂) x̂₂ + J₂(x̂)(x̂₃ + b(x̂, u)) + x̂₄]     (SCFO; LESO: x̂₃)
+              x̄₄ = x̂₄
+    correct   e = y_k − x̄₁;  x̂_i = x̄_i + Δt·g_i(e)
+
+with g_i(e) = β_i e (LESO, SCFO) or β₁e, β₂ fal(e, ½, δ_f), β₃ fal(e, ¼, δ_f) (LESOF). The
+linearised error propagation Φ = (I − Δt L C)(I + Δt A₀) is checked for ρ(Φ) < 1 at start and
+whenever Δt changes (:mod:`stvtol_control.gains`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from stvtol_control.gains import (
+    ObserverStabilityError,
+    check_discrete_stability,
+    leso_gains,
+    scfo_gains,
+)
+from stvtol_control.model import ChannelModel, full_state
+
+Array = NDArray[np.float64]
+
+OBSERVER_KINDS = ("scfo", "leso", "lesof")
+
+
+def fal(error: ArrayLike, alpha: float, delta: ArrayLike) -> Array:
+    """Han's fal: e/δ^(1−α) for |e| ≤ δ, |e|^α sgn(e) otherwise (DESIGN.md §7)."""
+    e = np.asarray(error, dtype=float)
+    d = np.asarray(delta, dtype=float)
+    magnitude = np.abs(e)
+    return np.where(magnitude <= d, e / d ** (1.0 - alpha),
+                    np.sign(e) * magnitude ** alpha)
+
+
+@dataclass(frozen=True)
+class ObserverConfig:
+    """Settings shared by all observers. ``fal_delta`` is LESOF's δ_f per channel (θ [rad],
+    z [m]); ``use_jacobians``/``use_rate_state`` are the SCFO ablation switches."""
+
+    omega: float = 40.0
+    dt: float = 0.005
+    fal_delta: tuple[float, float] = (0.02, 0.01)
+    use_jacobians: bool = True
+    use_rate_state: bool = True
+    pole_ratios: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+
+
+class Observer:
+    """Base class: state arrays z[..., i, c] = x̂_{i+1} of channel c (θ, z)."""
+
+    kind = "base"
+    order = 3
+
+    def __init__(self, model: ChannelModel, config: ObserverConfig,
+                 batch_shape: tuple[int, ...] = (), gains: ArrayLike | None = None) -> None:
+        self.model = model
+        self.config = config
+        self.batch_shape = tuple(batch_shape)
+        self.gains: Array = (np.asarray(gains, dtype=float) if gains is not None
+                             else self.design_gains(config.omega))
+        if self.gains.shape != (2, self.order):
+            raise ObserverStabilityError(
+                f"{self.kind}: gains must have shape (2, {self.order}), got {self.gains.shape}")
+        self._checked_dt: float | None = None
+        self.spectral_radius = self.check(config.dt)
+        self.z: Array = np.zeros(self.batch_shape + (self.order, 2))
+        self.horizontal: Array = np.zeros(self.batch_shape + (2,))
+        self._f: Array = np.zeros(self.batch_shape + (2,))
+        self._j1: Array = np.zeros(self.batch_shape + (2, 2))
+        self._j2: Array = np.zeros(self.batch_shape + (2, 2))
+        self.reset(np.broadcast_to(model.hover_x1, self.batch_shape + (2,)))
+
+    # -- design ----------------------------------------------------------------------------
+    def design_gains(self, omega: float) -> Array:
+        """Per-channel gains (2, order) from the bandwidth ω_o."""
+        return np.tile(leso_gains(omega), (2, 1))
+
+    def linearised_gains(self) -> Array:
+        """Small-error gains of the innovation terms (LESOF overrides)."""
+        return self.gains
+
+    def stability_jacobians(self) -> tuple[Array | None, Array | None]:
+        """Jacobians entering the linear error dynamics (None: not modelled)."""
+        return None, None
+
+    def check(self, dt: float) -> float:
+        """ρ of the discrete error propagation at Δt; raises when unstable."""
+        j1, j2 = self.stability_jacobians()
+        rho = check_discrete_stability(self.kind, self.linearised_gains(), dt, j1, j2)
+        self._checked_dt = dt
+        return rho
+
+    # -- state -----------------------------------------------------------------------------
+    def reset(self, x1: ArrayLike, x2: ArrayLike | None = None,
+              total: ArrayLike | None = None, horizontal: ArrayLike | None = None) -> None:
+        """Start at x̂₁ = x1, x̂₂ = x2 (default 0), x̂₃ = total (default f(x̂): d̂ = 0), x̂₄ = 0."""
+        shape = self.batch_shape + (2,)
+        self.z = np.zeros(self.batch_shape + (self.order, 2))
+        self.z[..., 0, :] = np.broadcast_to(np.asarray(x1, dtype=float), shape)
+        if x2 is not None:
+            self.z[..., 1, :] = np.broadcast_to(np.asarray(x2, dtype=float), shape)
+        if horizontal is not None:
+            self.horizontal = np.broadcast_to(np.asarray(horizontal, float), shape).copy()
+        self._refresh_model_terms()
+        self.z[..., 2, :] = self._f if total is None else np.broadcast_to(
+            np.asarray(total, dtype=float), shape)
+
+    def load_state(self, z: ArrayLike, horizontal: ArrayLike | None = None) -> None:
+        """Take over an estimate (z rows beyond this observer's order are dropped/zeroed)."""
+        z = np.asarray(z, dtype=float)
+        new = np.zeros(self.batch_shape + (self.order, 2))
+        rows = min(self.order, z.shape[-2])
+        new[..., :rows, :] = z[..., :rows, :]
+        self.z = new
+        if horizontal is not None:
+            self.horizontal = np.broadcast_to(np.asarray(horizontal, float),
+                                              self.batch_shape + (2,)).copy()
+        self._refresh_model_terms()
+
+    @property
+    def estimate(self) -> Array:
+        """x̂ = (θ̂, ẑ, q̂, ŵ), shape (..., 4)."""
+        return np.concatenate([self.z[..., 0, :], self.z[..., 1, :]], axis=-1)
+
+    @property
+    def disturbance(self) -> Array:
+        """d̂ = x̂₃ − f(x̂) = (d̂_q, d̂_w), shape (..., 2)."""
+        return self.z[..., 2, :] - self._f
+
+    @property
+    def total(self) -> Array:
+        """x̂₃ = F̂ = f + d̂ (the state compensation function), shape (..., 2)."""
+        return self.z[..., 2, :].copy()
+
+    def _state(self) -> Array:
+        return full_state(self.z[..., 0, :], self.z[..., 1, :], self.horizontal)
+
+    def _refresh_model_terms(self) -> None:
+        """Cache f(x̂) (and J₁, J₂ for the SCFO) at the current estimate."""
+        state = self._state()
+        if self.uses_jacobians:
+            f, _, j1, j2 = self.model.split_and_jacobians(state, self.model.reference_input)
+            self._j1, self._j2 = j1, j2
+        else:
+            f, _ = self.model.split(state, self.model.reference_input)
+        self._f = f
+
+    uses_jacobians = False
+
+    # -- update ----------------------------------------------------------------------------
+    def innovation(self, error: Array) -> Array:
+        """g(e), shape (..., order, 2)."""
+        return self.gains.T * error[..., None, :]
+
+    def model_rate_of_total(self, b: Array) -> Array:
+        """The model part of dx̂₃/dt (LESO: none)."""
+        return np.zeros_like(b)
+
+    def update(self, y: ArrayLike, u: ArrayLike, dt: float,
+               horizontal: ArrayLike | None = None) -> tuple[Array, Array]:
+        """One tick: predict over Δt with u, correct with y (rows with NaN only predict)."""
+        if dt != self._checked_dt:
+            self.check(dt)
+        if horizontal is not None:
+            self.horizontal = np.broadcast_to(np.asarray(horizontal, float),
+                                              self.batch_shape + (2,)).copy()
+        y = np.asarray(y, dtype=float)
+        _, b = self.model.split(self._state(), np.asarray(u, dtype=float))
+        z = self.z
+        rate = np.empty_like(z)
+        rate[..., 0, :] = z[..., 1, :]
+        rate[..., 1, :] = z[..., 2, :] + b
+        rate[..., 2, :] = self.model_rate_of_total(b)
+        if self.order == 4:
+            rate[..., 3, :] = 0.0
+        predicted = z + dt * rate
+        error = y - predicted[..., 0, :]
+        measured = np.all(np.isfinite(error), axis=-1, keepdims=True)
+        error = np.where(measured, error, 0.0)
+        self.z = predicted + dt * self.innovation(error)
+        self.last_error = error
+        self._refresh_model_terms()
+        return self.estimate, self.disturbance
+
+
+class LESO(Observer):
+    """Linear ESO: x̂̇₃ = β₃e, gains (3ω_o, 3ω_o², ω_o³)."""
+
+    kind = "leso"
+    order = 3
+
+
+class LESOF(Observer):
+    """LESO with β₂·fal(e, ½, δ_f) and β₃·fal(e, ¼, δ_f); δ_f per channel."""
+
+    kind = "lesof"
+    order = 3
+
+    def linearised_gains(self) -> Array:
+        """For |e| ≤ δ_f: (β₁, β₂ δ_f^(−1/2), β₃ δ_f^(−3/4))."""
+        delta = np.asarray(self.config.fal_delta, dtype=float)
+        if delta.shape != (2,) or np.any(delta <= 0.0) or not np.all(np.isfinite(delta)):
+            raise ObserverStabilityError(f"lesof: fal_delta {delta.tolist()} must be 2 values > 0")
+        scale = np.stack([np.ones(2), delta ** -0.5, delta ** -0.75], axis=-1)
+        return self.gains * scale
+
+    def innovation(self, error: Array) -> Array:
+        delta = np.asarray(self.config.fal_delta, dtype=float)
+        g = np.empty(error.shape[:-1] + (3, 2))
+        g[..., 0, :] = self.gains[:, 0] * error
+        g[..., 1, :] = self.gains[:, 1] * fal(error, 0.5, delta)
+        g[..., 2, :] = self.gains[:, 2] * fal(error, 0.25, delta)
+        return g
+
+
+class SCFO(Observer):
+    """State compensation function observer (DESIGN.md §7): Jacobian-embedded x̂₃ and x̂₄.
+
+    Ablations: ``use_jacobians=False`` drops J₁x̂₂ + J₂(x̂₃ + b); ``use_rate_state=False``
+    drops x̂₄ (β₄ = 0, x̂₄ ≡ 0) keeping β₁–β₃.
+    """
+
+    kind = "scfo"
+    order = 4
+
+    @property
+    def uses_jacobians(self) -> bool:  # type: ignore[override]
+        return self.config.use_jacobians
+
+    def design_gains(self, omega: float) -> Array:
+        j1, j2 = self.model.hover_jacobians() if self.config.use_jacobians else (
+            np.zeros((2, 2)), np.zeros((2, 2)))
+        gains = scfo_gains(omega, j1, j2, self.config.pole_ratios)
+        if not self.config.use_rate_state:
+            gains[:, 3] = 0.0
+        return gains
+
+    def linearised_gains(self) -> Array:
+        """Without x̂₄ the error system is third order (ḋ is an input, not a state)."""
+        return self.gains if self.config.use_rate_state else self.gains[:, :3]
+
+    def stability_jacobians(self) -> tuple[Array | None, Array | None]:
+        if not self.config.use_jacobians:
+            return None, None
+        return self.model.hover_jacobians()
+
+    def model_rate_of_total(self, b: Array) -> Array:
+        rate = self.z[..., 3, :].copy() if self.config.use_rate_state else np.zeros_like(b)
+        if self.config.use_jacobians:
+            rate += np.einsum("...ij,...j->...i", self._j1, self.z[..., 1, :])
+            rate += np.einsum("...ij,...j->...i", self._j2, self.z[..., 2, :] + b)
+        return rate
+
+    def innovation(self, error: Array) -> Array:
+        g = super().innovation(error)
+        if not self.config.use_rate_state:
+            g[..., 3, :] = 0.0
+        return g
+
+
+OBSERVER_CLASSES: dict[str, type[Observer]] = {"scfo": SCFO, "leso": LESO, "lesof": LESOF}
+
+
+def make_observer(kind: str, model: ChannelModel, config: ObserverConfig,
+                  batch_shape: tuple[int, ...] = ()) -> Observer:
+    """Build the observer ``kind`` (scfo | leso | lesof); raises ValueError on an unknown kind."""
+    if kind not in OBSERVER_CLASSES:
+        raise ValueError(f"observer kind '{kind}' is not one of {list(OBSERVER_CLASSES)}")
+    return OBSERVER_CLASSES[kind](model, config, batch_shape)

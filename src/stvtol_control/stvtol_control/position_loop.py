@@ -1,0 +1,65 @@
+"""Horizontal position loop, shared by SSMC and PID (DESIGN.md §8).
+
+    e_x = x_r − x,  e_u = u_r − u,
+    θ_d = θ₀ − sat((k_x e_x + k_u e_u + k_i ∫e_x) / g, tilt_limit)
+
+Tilting the nose toward +x (θ below θ₀) accelerates the vehicle toward +x. θ₀ is the still-air
+hover trim pitch (≈ 87° with the default aerodynamics, not exactly 90°). The integrator carries
+the wind trim (≈ 46° of tilt in a 6 m/s belly wind), so ``tilt_limit`` defaults to 60°, and it
+stops integrating while the tilt is saturated in the direction of the error (anti-windup).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PositionLoopGains:
+    """k_x [1/s²], k_u [1/s], k_i [1/s³], tilt limit [rad], gravity g [m/s²]."""
+
+    k_x: float = 1.0
+    k_u: float = 1.6
+    k_i: float = 0.25
+    tilt_limit: float = np.radians(60.0)
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        for name in ("k_x", "k_u", "k_i"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"position loop gain {name} = {getattr(self, name)} must be ≥ 0")
+        if not 0.0 < self.tilt_limit < np.pi / 2:
+            raise ValueError(f"tilt_limit {self.tilt_limit} rad must be in (0, π/2)")
+
+
+class HorizontalPositionLoop:
+    """Batch outer loop: (x, u, x_r, u_r) → θ_d."""
+
+    def __init__(self, gains: PositionLoopGains, hover_pitch: float,
+                 batch_shape: tuple[int, ...] = ()) -> None:
+        self.gains = gains
+        self.hover_pitch = float(hover_pitch)
+        self.integral: Array = np.zeros(batch_shape)
+
+    def reset(self, integral: ArrayLike = 0.0) -> None:
+        """Set ∫e_x [m·s]."""
+        self.integral = np.broadcast_to(np.asarray(integral, float), self.integral.shape).copy()
+
+    def step(self, x: ArrayLike, u: ArrayLike, x_ref: ArrayLike, u_ref: ArrayLike,
+             dt: float, integrate: bool = True) -> tuple[Array, Array]:
+        """θ_d [rad] and the saturation flag; integrates ∫e_x unless frozen/saturated."""
+        g = self.gains
+        e_x = np.asarray(x_ref, float) - np.asarray(x, float)
+        e_u = np.asarray(u_ref, float) - np.asarray(u, float)
+        raw = (g.k_x * e_x + g.k_u * e_u + g.k_i * self.integral) / g.gravity
+        tilt = np.clip(raw, -g.tilt_limit, g.tilt_limit)
+        saturated = tilt != raw
+        if integrate:
+            pushing = saturated & (np.sign(e_x) == np.sign(raw))
+            self.integral = self.integral + np.where(pushing, 0.0, e_x * dt)
+        return self.hover_pitch - tilt, saturated

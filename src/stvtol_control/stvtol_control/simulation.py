@@ -1,0 +1,197 @@
+"""ROS-free closed-loop runs on the plant core (tests, benchmarks, Monte Carlo).
+
+A batch of plants (:class:`stvtol_dynamics.simulator.PlantSimulator`, one row per seed) under
+the lumped Dryden disturbance (:mod:`stvtol_wind.lumped`, seeded per row) is flown by the
+:class:`FlightController`. Per tick k, in the lockstep order of DESIGN.md §4:
+
+1. measure: y = (θ, z) + mocap noise, (x, u) + noise, gyro q + noise (one Generator per row);
+2. every observer updates with y_k and the previous command u_{k−1};
+3. the controller computes command k (ESMC on the ``driver`` observer, or PID on y);
+4. the true disturbance d_k = actual − nominal acceleration with command k is recorded;
+5. the plant integrates to t_{k+1} with command k held.
+
+Extra observers can run "passively" on the same measurements (same noise draw), which is how the
+observer comparison is made on identical data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from stvtol_dynamics import layout as L
+from stvtol_dynamics.parameters import VehicleParameters
+from stvtol_dynamics.simulator import PlantSimulator
+from stvtol_wind.lumped import LumpedDryden, LumpedDrydenParameters
+
+from stvtol_control.allocation import longitudinal_of
+from stvtol_control.controller import ControllerConfig, ControllerInputs, FlightController
+from stvtol_control.model import ChannelModel
+from stvtol_control.observers import Observer, ObserverConfig, make_observer
+from stvtol_control.setpoints import Setpoint
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class MeasurementNoise:
+    """Mocap pitch [rad], position [m], velocity [m/s]; gyro [rad/s] white-noise stds."""
+
+    pitch: float = 0.002
+    position: float = 0.001
+    velocity: float = 0.03
+    gyro: float = 0.002
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop run. ``observers`` maps names to (kind, ObserverConfig); ``driver`` names
+    the one feeding the ESMC (ignored by the PID)."""
+
+    seeds: tuple[int, ...] = (0,)
+    duration: float = 5.0
+    dt: float = 0.005
+    substeps: int = 5
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    observers: dict[str, tuple[str, ObserverConfig]] = field(
+        default_factory=lambda: {"scfo": ("scfo", ObserverConfig())})
+    driver: str = "scfo"
+    setpoint: Setpoint = field(default_factory=Setpoint)
+    lumped: LumpedDrydenParameters | None = field(default_factory=LumpedDrydenParameters)
+    wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    noise: MeasurementNoise = field(default_factory=MeasurementNoise)
+    start_upright: bool = False
+
+
+@dataclass
+class RunResult:
+    """Time series, shape (ticks, batch, …)."""
+
+    time: Array
+    truth: Array  # (x, z, u, w, θ, q)
+    disturbance: Array  # true (d_q, d_w)
+    estimates: dict[str, Array]  # (θ̂, ẑ, q̂, ŵ)
+    disturbance_estimates: dict[str, Array]  # (d̂_q, d̂_w)
+    command: Array
+    unsaturated: Array
+    reference: Array  # (x_r, z_r, u_r, w_r, θ_r, q_r)
+    sliding: Array
+    setpoint: Array
+    diverged: str | None
+
+
+def run(scenario: Scenario, params: VehicleParameters,
+        plant_params: VehicleParameters | None = None) -> RunResult:
+    """Fly ``scenario``; ``params`` is the nominal model, ``plant_params`` the true vehicle."""
+    seeds = np.asarray(scenario.seeds, dtype=np.int64)
+    batch = seeds.shape
+    n_ticks = int(round(scenario.duration / scenario.dt))
+    model = ChannelModel(params)
+    trim = model.trim
+    plant = PlantSimulator(plant_params or params, "3dof", scenario.dt, scenario.substeps,
+                           nominal_params=params)
+    start = trim.longitudinal_state()
+    if scenario.start_upright:
+        start[L.LON_PITCH] = np.pi / 2
+    sp0 = scenario.setpoint.at(0.0)
+    start[L.LON_X], start[L.LON_Z] = sp0[0], sp0[2]
+    plant.reset(np.broadcast_to(start, batch + (6,)),
+                np.broadcast_to(trim.actuator_state(params), batch + (4,)))
+    observers: dict[str, Observer] = {
+        name: make_observer(kind, model, cfg, batch) for name, (kind, cfg) in
+        scenario.observers.items()}
+    for observer in observers.values():
+        observer.reset(np.broadcast_to([start[L.LON_PITCH], start[L.LON_Z]], batch + (2,)),
+                       horizontal=np.broadcast_to([start[L.LON_X], 0.0], batch + (2,)))
+    controller = FlightController(model, scenario.controller, batch)
+    controller.reset(np.broadcast_to([sp0[0], sp0[2]], batch + (2,)), start[L.LON_PITCH])
+    generators = [np.random.default_rng([int(s), 7]) for s in seeds.ravel()]
+    lumped = LumpedDryden(scenario.lumped, seeds) if scenario.lumped is not None else None
+    wind = np.broadcast_to(np.asarray(scenario.wind, float), batch + (3,))
+    noise = scenario.noise
+    scales = np.array([noise.pitch, noise.position, noise.position, noise.velocity, noise.gyro])
+
+    out: dict[str, list[Array]] = {k: [] for k in ("truth", "disturbance", "command",
+                                                   "unsaturated", "reference", "sliding",
+                                                   "setpoint")}
+    est: dict[str, list[Array]] = {k: [] for k in observers}
+    dist_est: dict[str, list[Array]] = {k: [] for k in observers}
+    previous_command = np.broadcast_to(trim.command(), batch + (4,)).copy()
+    diverged = None
+    d_lumped = np.zeros(batch + (3,))
+    for k in range(n_ticks):
+        t = k * scenario.dt
+        truth = plant.ground_truth().longitudinal
+        draws = np.stack([g.standard_normal(5) for g in generators]).reshape(batch + (5,))
+        noisy = draws * scales
+        y = np.stack([truth[..., L.LON_PITCH] + noisy[..., 0],
+                      truth[..., L.LON_Z] + noisy[..., 1]], axis=-1)
+        horizontal = np.stack([truth[..., L.LON_X] + noisy[..., 2],
+                               truth[..., L.LON_U] + noisy[..., 3]], axis=-1)
+        w_meas = truth[..., L.LON_W] + noisy[..., 3]
+        q_meas = truth[..., L.LON_PITCH_RATE] + noisy[..., 4]
+        u_prev = longitudinal_of(previous_command)
+        for name, observer in observers.items():
+            x_hat, d_hat = observer.update(y, u_prev, scenario.dt, horizontal)
+            est[name].append(x_hat)
+            dist_est[name].append(d_hat)
+        setpoint = scenario.setpoint.at(t)
+        sp = np.broadcast_to(setpoint[[0, 2]], batch + (2,))
+        driver = observers.get(scenario.driver)
+        inputs = ControllerInputs(
+            setpoint=sp, position=np.stack([horizontal[..., 0], y[..., 1]], axis=-1),
+            velocity=np.stack([horizontal[..., 1], w_meas], axis=-1), pitch=y[..., 0],
+            pitch_rate=q_meas,
+            estimate=None if driver is None else driver.estimate,
+            disturbance=None if driver is None else driver.disturbance)
+        output = controller.step(inputs)
+        command = output.command
+        if lumped is not None:
+            dq_dw = lumped.value
+            d_lumped = np.zeros(batch + (3,))
+            d_lumped[..., L.D_W] = dq_dw[..., 1]
+            d_lumped[..., L.D_Q] = dq_dw[..., 0]
+        true_d = plant.true_disturbance(command, wind, d_lumped)
+        out["truth"].append(truth)
+        out["disturbance"].append(np.stack([true_d[..., L.D_Q], true_d[..., L.D_W]], axis=-1))
+        out["command"].append(command)
+        out["unsaturated"].append(output.longitudinal_unsaturated)
+        out["reference"].append(output.reference)
+        out["sliding"].append(output.sliding)
+        out["setpoint"].append(sp)
+        plant.step(command, wind, d_lumped)
+        if lumped is not None:
+            lumped.step(scenario.dt)
+        previous_command = command
+        diverged = plant.divergence()
+        if diverged is not None:
+            break
+    return RunResult(
+        time=np.arange(len(out["truth"])) * scenario.dt,
+        **{k: np.asarray(v) for k, v in out.items()},
+        estimates={k: np.asarray(v) for k, v in est.items()},
+        disturbance_estimates={k: np.asarray(v) for k, v in dist_est.items()},
+        diverged=diverged,
+    )
+
+
+def estimation_rmse(result: RunResult, name: str, skip: float = 1.0) -> dict[str, Array]:
+    """Per-row RMSE of d̂_q, d̂_w, q̂, ŵ, θ̂, ẑ against the truth after ``skip`` seconds."""
+    start = int(round(skip / (result.time[1] - result.time[0]))) if len(result.time) > 1 else 0
+    x = result.estimates[name][start:]
+    d = result.disturbance_estimates[name][start:]
+    truth = result.truth[start:]
+    true_d = result.disturbance[start:]
+
+    def rmse(a: Array, b: Array) -> Array:
+        return np.sqrt(np.mean((a - b) ** 2, axis=0))
+
+    return {
+        "d_q": rmse(d[..., 0], true_d[..., 0]),
+        "d_w": rmse(d[..., 1], true_d[..., 1]),
+        "q": rmse(x[..., 2], truth[..., L.LON_PITCH_RATE]),
+        "w": rmse(x[..., 3], truth[..., L.LON_W]),
+        "theta": rmse(x[..., 0], truth[..., L.LON_PITCH]),
+        "z": rmse(x[..., 1], truth[..., L.LON_Z]),
+    }
