@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from analysis_helpers import TS, T, Synthetic, write_run
+from analysis_helpers import TS, Synthetic, T, odometry, write_run
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from stvtol_analysis.cli import main as report_main
@@ -114,26 +114,20 @@ def test_wrong_type_on_a_contract_topic(tmp_path, capsys):
 
 
 def test_zero_norm_quaternion(tmp_path, capsys):
-    run = Synthetic(n=20)
-    bag = write_run(tmp_path / "zeroq", run)
-    # Rewrite with one odometry whose orientation is all zeros.
-    import shutil
-
-    shutil.rmtree(bag)
-    from analysis_helpers import odometry
-
+    bag = tmp_path / "zeroq"
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         gt = writer.add_connection("/stvtol/ground_truth/odom", "nav_msgs/msg/Odometry",
                                    typestore=TS)
         for k in range(3):
             message = odometry(k * 5_000_000, 0.0, -1.0, 1.5, 0.0, 0.0, 0.0, "base_link_frd",
                                False)
-            if k == 1:
+            if k == 1:  # one sample with an all-zero orientation
                 o = message.pose.pose.orientation
                 o.x = o.y = o.z = o.w = 0.0
             writer.write(gt, k, TS.serialize_cdr(message, "nav_msgs/msg/Odometry"))
     status, err = run_cli(capsys, str(bag), "-o", str(tmp_path / "o"))
-    assert status == 1 and "zero-norm orientation quaternion" in err
+    assert status == 1 and str(bag) in err
+    assert "/stvtol/ground_truth/odom: zero-norm orientation quaternion" in err
 
 
 def test_unknown_baseline_and_bad_window(tmp_path, capsys):

@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Burst benchmark of the ``recorder`` node (not a test): can it keep up with ≥ 10 000 msg/s?
 
-Starts the recorder console script as a subprocess on a private ROS domain, publishes
+Starts the recorder console script as a subprocess on a reserved private ROS domain, publishes
 ``--messages`` pre-serialized Odometry messages spread over ``--topics`` topics as fast as this
-process can (reliable, keep-all), waits until every message is acknowledged, stops the recorder
-with SIGINT and reads the bag back. Prints the offered publish rate, the recorded rate (messages
-over the span of their receive times in the bag) and the loss (must be 0).
+process can (reliable, keep-last as deep as the burst), waits until every message is
+acknowledged, stops the recorder with SIGINT and reads the bag back. Prints the offered publish
+rate, the recorded rate (messages over the span of their receive times in the bag) and the loss
+(must be 0).
 
     .venv/bin/python src/stvtol_bringup/benchmarks/recorder_burst.py --messages 50000 --topics 5
 """
@@ -28,10 +29,12 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--messages", type=int, default=50_000)
     parser.add_argument("--topics", type=int, default=5)
-    parser.add_argument("--domain", type=int, default=231 - 1)
     args = parser.parse_args()
+    from stvtol_common.domain import reserve_domain_id
+
+    domain = reserve_domain_id()  # held until this process exits
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ["ROS_DOMAIN_ID"] = str(args.domain)
+    os.environ["ROS_DOMAIN_ID"] = str(domain.domain_id)
 
     import rclpy
     from nav_msgs.msg import Odometry
@@ -44,12 +47,15 @@ def main() -> int:
     recorder_exe = Path(sys.executable).with_name("recorder")
     recorder = subprocess.Popen(
         [str(recorder_exe), "--ros-args", "-p", f"output:={bag}",
-         "-p", "queue_depth:=100000", "-p", "prefixes:=['/bench']"],
+         "-p", f"queue_depth:={max(args.messages, 10)}", "-p", "prefixes:=['/bench']"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
     )
     rclpy.init()
     node = rclpy.create_node("burst_publisher")
-    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1,
+    # Reliable, keep-last as deep as the burst: the publisher never overwrites an unacknowledged
+    # sample and never blocks, so the offered rate is this process's publish speed and any loss
+    # or slowness is the recorder's.
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=args.messages,
                      reliability=ReliabilityPolicy.RELIABLE)
     publishers = [node.create_publisher(Odometry, f"/bench/topic{i}", qos)
                   for i in range(args.topics)]

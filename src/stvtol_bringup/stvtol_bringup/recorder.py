@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
@@ -62,7 +63,12 @@ SPECS = (
               minimum=4096, maximum=64 * 1024 * 1024, read_only=True),
     ParamSpec("compression", "none", "MCAP chunk compression.", choices=tuple(COMPRESSIONS),
               read_only=True),
+    ParamSpec("status_period_s", 1.0, "Period of the /stvtol/recorder/status diagnostics "
+              "[s, wall].", minimum=0.1, maximum=60.0, read_only=True),
 )
+
+#: The recorder's own diagnostics; never recorded by itself.
+STATUS_TOPIC = "/stvtol/recorder/status"
 
 
 @dataclass
@@ -110,6 +116,10 @@ class Recorder(Node):
             ) from None
         self.recorded: dict[str, RecordedTopic] = {}
         self._unknown_types: set[str] = set()
+        #: Problems met so far (diagnostics): unknown/undefinable types, failed writes,
+        #: undecodable run info.
+        self.problems: dict[str, int] = {"unknown_type": 0, "write_error": 0,
+                                         "bad_run_info": 0}
         self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         for topic, msgtype in CONTRACT_TYPES.items():
@@ -120,6 +130,10 @@ class Recorder(Node):
         )
         self._flush_timer = self.create_timer(
             self.params["flush_period_s"], self.writer.flush, clock=steady
+        )
+        self.status_publisher = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
+        self._status_timer = self.create_timer(
+            self.params["status_period_s"], self.publish_status, clock=steady
         )
         self.add_on_set_parameters_callback(self._on_period_change)
         self.discover()
@@ -155,6 +169,7 @@ class Recorder(Node):
         except ImportError as error:
             if msgtype not in self._unknown_types:
                 self._unknown_types.add(msgtype)
+                self.problems["unknown_type"] += 1
                 self.get_logger().error(f"cannot record {topic}: {error}")
             return
         previous = self.recorded.get(topic)
@@ -182,7 +197,9 @@ class Recorder(Node):
     def discover(self) -> None:
         """Subscribe to newly published wanted topics; follow best-effort publishers."""
         for topic, types in self.get_topic_names_and_types():
-            if not wanted(topic, self.topic_list, self.prefix_list) or not types:
+            if topic == STATUS_TOPIC or not types:
+                continue
+            if not wanted(topic, self.topic_list, self.prefix_list):
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -249,13 +266,21 @@ class Recorder(Node):
                     entry.name, entry.msgtype, self._offered_qos(entry.name)
                 )
             except UnknownMessageType as error:
-                self.get_logger().error(f"cannot record {entry.name}: {error}", once=True)
+                self.problems["unknown_type"] += 1
+                self.get_logger().error(f"cannot record {entry.name}: {error}",
+                                        throttle_duration_sec=5.0)
                 return
         # Receive time: sim time when use_sim_time is set (like `ros2 bag record
         # --use-sim-time`), else the system clock. rclpy's EventsExecutor hands raw callbacks no
         # message info, so the publisher's source timestamp is not available: publish = log time.
         log_time = self.get_clock().now().nanoseconds if self._use_sim_time else time.time_ns()
-        self.writer.write(entry.channel_id, log_time, data)
+        try:
+            self.writer.write(entry.channel_id, log_time, data)
+        except OSError as error:  # disk full, file gone: keep running, say so
+            self.problems["write_error"] += 1
+            self.get_logger().error(f"writing {entry.name} to {self.writer.mcap_path} failed: "
+                                    f"{error}", throttle_duration_sec=5.0)
+            return
         entry.received += 1
         if entry.name == RUN_INFO_TOPIC:
             self._store_run_info(data)
@@ -266,9 +291,28 @@ class Recorder(Node):
                 data, "std_msgs/msg/String"
             ).data
         except Exception as error:  # noqa: BLE001 - malformed payload: report, keep recording
-            self.get_logger().warning(f"run info payload not decodable: {error}")
+            self.problems["bad_run_info"] += 1
+            self.get_logger().warning(f"run info payload not decodable: {error}",
+                                      throttle_duration_sec=5.0)
             return
         self.writer.set_custom_data("stvtol/run_info", text)
+
+    def publish_status(self) -> None:
+        """DiagnosticArray on /stvtol/recorder/status: counts per topic and problem counters."""
+        problems = sum(self.problems.values())
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if problems else DiagnosticStatus.OK,
+            name="stvtol recorder",
+            hardware_id=str(self.writer.directory),
+            message=f"{self.writer.message_count} messages on {len(self.counts())} topics"
+            + (f", {problems} problem(s)" if problems else ""),
+            values=[KeyValue(key=f"count {name}", value=str(count))
+                    for name, count in sorted(self.counts().items())]
+            + [KeyValue(key=key, value=str(value)) for key, value in self.problems.items()],
+        )
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.status_publisher.publish(array)
 
     def counts(self) -> dict[str, int]:
         """Messages recorded per topic so far."""

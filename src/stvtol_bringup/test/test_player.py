@@ -144,3 +144,12 @@ def test_bad_player_parameters(ros_context, tmp_path):
         make_player(ros_context, bag, remappings=["/a-/b"])
     with pytest.raises(ParameterError, match="'bag' = ''"):
         Player(context=ros_context)
+
+
+def test_player_config_file_matches_the_parameters():
+    import yaml
+
+    from stvtol_bringup.player import SPECS
+
+    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "player.yaml").read_text())
+    assert config["player"]["ros__parameters"] == {spec.name: spec.default for spec in SPECS}

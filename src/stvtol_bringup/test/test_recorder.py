@@ -261,3 +261,33 @@ def test_bad_runtime_change_is_refused(ros_context, tmp_path):
     assert result.successful
     recorder.close()
     recorder.destroy_node()
+
+
+def test_status_diagnostics_and_config_file_match_the_parameters(ros_context, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from stvtol_bringup.recorder import SPECS, STATUS_TOPIC
+
+    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "recorder.yaml").read_text())
+    values = config["recorder"]["ros__parameters"]
+    assert values == {spec.name: spec.default for spec in SPECS}
+
+    recorder = make_recorder(ros_context, tmp_path / "status", status_period_s=0.1,
+                             discovery_period_s=0.05)
+    watcher = Node("watcher", context=ros_context)
+    statuses: list = []
+    watcher.create_subscription(DiagnosticArray, STATUS_TOPIC, statuses.append, 10)
+    odom_pub = watcher.create_publisher(Odometry, "/stvtol/ground_truth/odom", lockstep_qos())
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(watcher)
+    assert spin_until(executor, lambda: odom_pub.get_subscription_count() > 0)
+    for _ in range(5):
+        odom_pub.publish(Odometry())
+    assert spin_until(executor, lambda: any(
+        kv.key == "count /stvtol/ground_truth/odom" and kv.value == "5"
+        for array in statuses for kv in array.status[0].values))
+    assert STATUS_TOPIC not in recorder.recorded  # its own diagnostics are not recorded
+    recorder.close()
+    for node in (recorder, watcher):
+        node.destroy_node()
