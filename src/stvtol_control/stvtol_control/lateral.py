@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
+
 from stvtol_common.frames import pitch_to_quaternion, quaternion_to_pitch
 
 Array = NDArray[np.float64]

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.nominal import NominalLongitudinalModel
 from stvtol_dynamics.parameters import VehicleParameters

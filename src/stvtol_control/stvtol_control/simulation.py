@@ -20,16 +20,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from stvtol_dynamics import layout as L
-from stvtol_dynamics.parameters import VehicleParameters
-from stvtol_dynamics.simulator import PlantSimulator
-from stvtol_wind.lumped import LumpedDryden, LumpedDrydenParameters
 
 from stvtol_control.allocation import longitudinal_of
 from stvtol_control.controller import ControllerConfig, ControllerInputs, FlightController
 from stvtol_control.model import ChannelModel
 from stvtol_control.observers import Observer, ObserverConfig, make_observer
 from stvtol_control.setpoints import Setpoint
+from stvtol_dynamics import layout as L
+from stvtol_dynamics.parameters import VehicleParameters
+from stvtol_dynamics.simulator import PlantSimulator
+from stvtol_wind.lumped import LumpedDryden, LumpedDrydenParameters
 
 Array = NDArray[np.float64]
 

@@ -1,0 +1,324 @@
+"""``controller`` node: ESMC or PID answering each lockstep tick once (DESIGN.md §3, §4, §8).
+
+Trigger: ``law: esmc`` → the observer's ``/stvtol/observer/state`` and
+``/stvtol/observer/disturbance`` for tick k (both needed); ``law: pid`` → ``/stvtol/imu`` for
+tick k (its gyro y rate is the PID's q). In both, the tick also waits for the odometry the
+:class:`~stvtol_control.tick_gate.OdomSchedule` expects (bounded by ``odom_wait_timeout_s``).
+The horizontal loop, and the PID's θ, z, w, use the newest ``/stvtol/odom``; the target is the
+newest ``/stvtol/setpoint`` (``initial_setpoint`` until one arrives). Outputs stamped t_k:
+``/stvtol/actuators/command`` (JointState) and ``/stvtol/controller/reference`` (Odometry,
+``map_ned``/``map_ned``: x_r, z_r, θ_r, u_r, w_r, q_r).
+
+Safe output (stale or missing inputs): when the newest odometry is older than
+``odom_timeout_s`` of sim time (or none has arrived), or B is singular at the estimate, the
+controller still answers the tick, with the **last valid command held** (the still-air hover
+trim if there is none), integrators frozen; it counts the tick, logs (throttled) and reports
+level WARN/STALE on ``/stvtol/controller/status``. Recovery is automatic on fresh odometry.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Header
+
+from stvtol_common.entry import run_node
+from stvtol_common.frames import MAP_NED
+from stvtol_common.params import ParamSpec, attach_validator, declare
+from stvtol_common.qos import lockstep_qos, stream_qos
+from stvtol_common.timing import TickClock, stamp_to_nanoseconds
+from stvtol_control.allocation import ActuatorLimits
+from stvtol_control.controller import (
+    CONTROL_LAWS,
+    ControllerConfig,
+    ControllerInputs,
+    FlightController,
+)
+from stvtol_control.esmc import EsmcGains, SingularInputMatrixError
+from stvtol_control.lateral import LateralGains, hover_lateral_input_gains
+from stvtol_control.messages import (
+    estimate_from_state,
+    joint_state,
+    measurement_from_odometry,
+    state_odometry,
+)
+from stvtol_control.model import ChannelModel
+from stvtol_control.position_loop import PositionLoopGains
+from stvtol_control.tick_gate import OdomSchedule
+from stvtol_dynamics.parameters import load_vehicle_parameters
+
+LOG_THROTTLE_S = 2.0
+
+PARAMETERS = (
+    ParamSpec("law", "esmc", "Inner law: esmc (needs the observer) or pid; switchable at "
+              "runtime (to pid bumplessly).", choices=CONTROL_LAWS),
+    ParamSpec("lambda_pitch", 8.0, "ESMC λ_θ [1/s] (also sets the PID by the matching rule).",
+              0.1, 100.0, read_only=True),
+    ParamSpec("lambda_altitude", 3.0, "ESMC λ_z [1/s].", 0.1, 100.0, read_only=True),
+    ParamSpec("switching_pitch", 4.0, "ESMC K_θ [rad/s²] (> worst-case |d_q − d̂_q|).", 0.0,
+              1000.0, read_only=True),
+    ParamSpec("switching_altitude", 1.0, "ESMC K_z [m/s²].", 0.0, 1000.0, read_only=True),
+    ParamSpec("boundary_pitch", 0.4, "ESMC boundary layer ε_θ [rad/s].", 1e-4, 100.0,
+              read_only=True),
+    ParamSpec("boundary_altitude", 0.2, "ESMC boundary layer ε_z [m/s].", 1e-4, 100.0,
+              read_only=True),
+    ParamSpec("k_x", 1.0, "Position loop k_x [1/s²].", 0.0, 100.0, read_only=True),
+    ParamSpec("k_u", 1.6, "Position loop k_u [1/s].", 0.0, 100.0, read_only=True),
+    ParamSpec("k_i", 0.25, "Position loop k_i [1/s³].", 0.0, 100.0, read_only=True),
+    ParamSpec("tilt_limit_deg", 60.0, "Largest commanded tilt from θ₀ [deg].", 1.0, 89.0,
+              read_only=True),
+    ParamSpec("position_prefilter_omega", 2.0, "Setpoint prefilter bandwidth [rad/s].", 0.01,
+              100.0, read_only=True),
+    ParamSpec("pitch_prefilter_omega", 15.0, "Pitch-command prefilter bandwidth [rad/s].",
+              0.1, 500.0, read_only=True),
+    ParamSpec("lateral_omega", 8.0, "Roll/yaw hold bandwidth [rad/s] (6-DOF).", 0.1, 100.0,
+              read_only=True),
+    ParamSpec("initial_setpoint", [0.0, 0.0, 0.0], "Target (NED m) until a setpoint arrives.",
+              read_only=True),
+    ParamSpec("control_rate_hz", 200.0, "Tick rate [Hz].", 1.0, 2000.0, read_only=True),
+    ParamSpec("vehicle_file", "", "Vehicle YAML of the nominal model; empty = default.",
+              read_only=True),
+    ParamSpec("lockstep", True, "Lockstep: reliable QoS, wait for the tick's inputs.",
+              read_only=True),
+    ParamSpec("odom_topic", "/stvtol/odom", "Odometry input.", read_only=True),
+    ParamSpec("odom_divisor", 1, "Ticks per mocap sample (0 = never wait).", 0, 1000,
+              read_only=True),
+    ParamSpec("odom_latency_ticks", 0, "Mocap latency [ticks].", 0, 1000, read_only=True),
+    ParamSpec("odom_wait_timeout_s", 0.2, "Wall time [s] a tick waits for expected odometry.",
+              0.0, 60.0),
+    ParamSpec("odom_timeout_s", 0.1, "Sim-time age [s] beyond which odometry is stale.",
+              0.001, 60.0),
+)
+
+
+class ControllerNode(Node):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("controller", **kwargs)
+        self.config = declare(self, PARAMETERS)
+        cfg = self.config
+        if len(cfg["initial_setpoint"]) != 3:
+            raise ValueError(f"initial_setpoint must have 3 values, got {cfg['initial_setpoint']}")
+        self.tick_clock = TickClock(cfg["control_rate_hz"])
+        params = load_vehicle_parameters(cfg["vehicle_file"] or None)
+        self.model = ChannelModel(params)
+        trim = self.model.trim
+        b_roll, b_yaw = hover_lateral_input_gains(params, trim.throttle)
+        self.core_config = ControllerConfig(
+            law=cfg["law"], dt=self.tick_clock.period_s,
+            esmc=EsmcGains((cfg["lambda_pitch"], cfg["lambda_altitude"]),
+                           (cfg["switching_pitch"], cfg["switching_altitude"]),
+                           (cfg["boundary_pitch"], cfg["boundary_altitude"])),
+            position=PositionLoopGains(cfg["k_x"], cfg["k_u"], cfg["k_i"],
+                                       np.radians(cfg["tilt_limit_deg"]), params.gravity),
+            lateral=LateralGains(omega=cfg["lateral_omega"], roll_input_gain=b_roll,
+                                 yaw_input_gain=b_yaw),
+            limits=ActuatorLimits(params.servo_max_deflection),
+            position_prefilter_omega=cfg["position_prefilter_omega"],
+            pitch_prefilter_omega=cfg["pitch_prefilter_omega"])
+        self.core = FlightController(self.model, self.core_config)
+        self.setpoint = np.array(cfg["initial_setpoint"], dtype=float)
+        self.core.reset(self.setpoint[[0, 2]], trim.pitch)
+        self.schedule = OdomSchedule(cfg["odom_divisor"], cfg["odom_latency_ticks"])
+        attach_validator(self, PARAMETERS, self._check_change)
+        self.add_post_set_parameters_callback(self._apply_change)
+        self.pending: dict[int, dict[str, Any]] = {}
+        self.pending_since: dict[int, float] = {}
+        self.latest = None
+        self.odom_stamps: set[int] = set()
+        self.next_tick = 0
+        self.has_valid_command = False
+        self.safe_active = False
+        self.counters = {"commands": 0, "safe_output_ticks": 0, "odom_missing": 0,
+                         "odom_rejected": 0, "input_rejected": 0, "singular_b": 0,
+                         "setpoint_rejected": 0}
+        lockstep = cfg["lockstep"]
+        reliable = lockstep_qos()
+        sensor = stream_qos(lockstep, sensor_like=True)
+        self.create_subscription(Odometry, "/stvtol/observer/state",
+                                 lambda m: self._on_trigger("state", m), reliable)
+        self.create_subscription(AccelStamped, "/stvtol/observer/disturbance",
+                                 lambda m: self._on_trigger("disturbance", m), reliable)
+        self.create_subscription(Imu, "/stvtol/imu", lambda m: self._on_trigger("imu", m),
+                                 sensor)
+        self.create_subscription(Odometry, cfg["odom_topic"], self._on_odom,
+                                 reliable if lockstep else sensor)
+        self.create_subscription(PoseStamped, "/stvtol/setpoint", self._on_setpoint, reliable)
+        self.command_pub = self.create_publisher(JointState, "/stvtol/actuators/command",
+                                                 reliable)
+        self.reference_pub = self.create_publisher(Odometry, "/stvtol/controller/reference",
+                                                   reliable)
+        self.status_pub = self.create_publisher(DiagnosticArray, "/stvtol/controller/status",
+                                                reliable)
+        self.create_timer(0.01, self._process, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f"controller ready: law {self.core.law}, PID gains "
+                               f"{self.core_config.pid_gains}")
+
+    # -- parameters ------------------------------------------------------------------------
+    def _check_change(self, proposed: Mapping[str, Any]) -> str | None:
+        if proposed.get("law") == "esmc" and self.core.law != "esmc":
+            if self.count_publishers("/stvtol/observer/state") == 0:
+                return "law 'esmc' needs an observer: /stvtol/observer/state has no publisher"
+        return None
+
+    def _apply_change(self, parameters: Sequence[Any]) -> None:
+        for p in parameters:
+            self.config[p.name] = p.value
+            if p.name == "law" and p.value != self.core.law:
+                self.core.set_law(p.value, self._inputs(None, None, None))
+                self.get_logger().info(f"control law now {p.value}")
+
+    # -- inputs ----------------------------------------------------------------------------
+    def _count(self, key: str, message: str) -> None:
+        self.counters[key] += 1
+        self.get_logger().warning(f"{message} [{key}={self.counters[key]}]",
+                                  throttle_duration_sec=LOG_THROTTLE_S)
+
+    def _required(self) -> tuple[str, ...]:
+        return ("state", "disturbance") if self.core.law == "esmc" else ("imu",)
+
+    def _on_trigger(self, stream: str, message: Any) -> None:
+        tick = self.tick_clock.tick_of(message.header.stamp)
+        if tick is None or tick < self.next_tick:
+            self._count("input_rejected", f"{stream} stamp off the tick grid or late")
+            return
+        slot = self.pending.setdefault(tick, {})
+        self.pending_since.setdefault(tick, time.monotonic())
+        slot[stream] = message
+        self._process()
+
+    def _on_odom(self, message: Odometry) -> None:
+        stamp_ns = stamp_to_nanoseconds(message.header.stamp)
+        try:
+            measurement = measurement_from_odometry(message, stamp_ns)
+        except ValueError as error:
+            self._count("odom_rejected", f"odometry rejected: {error}")
+            return
+        if self.latest is None or stamp_ns > self.latest.stamp_ns:
+            self.latest = measurement
+        self.odom_stamps.add(stamp_ns)
+        self._process()
+
+    def _on_setpoint(self, message: PoseStamped) -> None:
+        p = message.pose.position
+        target = np.array([p.x, p.y, p.z], dtype=float)
+        if not np.all(np.isfinite(target)):
+            self._count("setpoint_rejected", f"setpoint not finite: {target.tolist()}")
+            return
+        self.setpoint = target
+
+    # -- processing ------------------------------------------------------------------------
+    def _ready(self, tick: int) -> bool:
+        slot = self.pending.get(tick, {})
+        if any(name not in slot for name in self._required()):
+            return False
+        capture = self.schedule.expected_capture_tick(tick)
+        if self.config["lockstep"] and capture is not None:
+            stamp_ns = capture * self.tick_clock.period_ns
+            newest = -1 if self.latest is None else self.latest.stamp_ns
+            if stamp_ns not in self.odom_stamps and newest < stamp_ns:
+                if time.monotonic() - self.pending_since[tick] < \
+                        self.config["odom_wait_timeout_s"]:
+                    return False
+                self._count("odom_missing", f"tick {tick}: odometry of tick {capture} missing")
+        return True
+
+    def _process(self) -> None:
+        while self.next_tick in self.pending and self._ready(self.next_tick):
+            tick = self.next_tick
+            slot = self.pending.pop(tick)
+            self.pending_since.pop(tick, None)
+            self._control(tick, slot)
+            self.next_tick = tick + 1
+            self.odom_stamps = {s for s in self.odom_stamps
+                                if s > tick * self.tick_clock.period_ns - 10**9}
+        for old in [k for k in self.pending if k < self.next_tick]:
+            del self.pending[old]
+
+    def _inputs(self, estimate: Any, disturbance: Any, gyro_q: float | None) -> ControllerInputs:
+        m = self.latest
+        if m is None:
+            raise ValueError("no odometry yet")
+        return ControllerInputs(
+            setpoint=self.setpoint[[0, 2]], position=m.position[[0, 2]],
+            velocity=m.velocity_ned[[0, 2]], pitch=m.pitch,
+            pitch_rate=m.body_rates[1] if gyro_q is None else gyro_q,
+            estimate=estimate, disturbance=disturbance, quaternion=m.quaternion,
+            body_rates=m.body_rates)
+
+    def _control(self, tick: int, slot: Mapping[str, Any]) -> None:
+        now_ns = tick * self.tick_clock.period_ns
+        stamp = self.tick_clock.stamp(tick)
+        reason = None
+        if self.latest is None:
+            reason = "no odometry received yet"
+        elif (now_ns - self.latest.stamp_ns) * 1e-9 > self.config["odom_timeout_s"]:
+            reason = (f"odometry stale: newest is {(now_ns - self.latest.stamp_ns) * 1e-9:.3f} s"
+                      f" old (timeout {self.config['odom_timeout_s']:g} s)")
+        output = None
+        if reason is None:
+            try:
+                estimate = disturbance = None
+                gyro_q = None
+                if self.core.law == "esmc":
+                    estimate, _ = estimate_from_state(slot["state"])
+                    a = slot["disturbance"].accel
+                    disturbance = np.array([a.angular.y, a.linear.z])
+                    if not (np.all(np.isfinite(estimate)) and np.all(np.isfinite(disturbance))):
+                        raise ValueError("observer estimate is not finite")
+                else:
+                    gyro_q = float(slot["imu"].angular_velocity.y)
+                    if not np.isfinite(gyro_q):
+                        raise ValueError("gyro rate is not finite")
+                output = self.core.step(self._inputs(estimate, disturbance, gyro_q))
+            except SingularInputMatrixError as error:
+                self.counters["singular_b"] += 1
+                reason = str(error)
+            except ValueError as error:
+                reason = f"bad input: {error}"
+        if output is not None and np.all(np.isfinite(output.command)):
+            command = output.command
+            self.has_valid_command = True
+            ref = output.reference
+            self.reference_pub.publish(state_odometry(stamp, ref[0], ref[1], ref[2], ref[3],
+                                                      ref[4], ref[5]))
+        else:
+            reason = reason or "non-finite command"
+            command = self.core.last_command  # held: last valid command (or the trim)
+            self.counters["safe_output_ticks"] += 1
+            self.get_logger().warning(f"tick {tick}: safe output (last valid command held): "
+                                      f"{reason}", throttle_duration_sec=LOG_THROTTLE_S)
+        self.command_pub.publish(joint_state(stamp, command))
+        self.counters["commands"] += 1
+        safe = reason is not None
+        if safe != self.safe_active or tick % 200 == 0:
+            self.safe_active = safe
+            self._publish_status(stamp, reason)
+
+    def _publish_status(self, stamp: object, reason: str | None) -> None:
+        status = DiagnosticStatus(name="stvtol/controller", hardware_id=self.core.law)
+        if reason is None:
+            status.level, status.message = DiagnosticStatus.OK, "ok"
+        else:
+            status.level = DiagnosticStatus.STALE if "odometry" in reason else \
+                DiagnosticStatus.WARN
+            status.message = f"safe output: {reason}"
+        values = {"law": self.core.law, **self.counters}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        self.status_pub.publish(DiagnosticArray(header=Header(stamp=stamp, frame_id=MAP_NED),
+                                                status=[status]))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point: ``controller --ros-args …``."""
+    raise SystemExit(run_node(lambda: ControllerNode(), argv))
