@@ -175,7 +175,8 @@ class ControllerNode(Node):
         for p in parameters:
             self.config[p.name] = p.value
             if p.name == "law" and p.value != self.core.law:
-                self.core.set_law(p.value, self._inputs(None, None, None))
+                inputs = self._inputs(None, None, None) if self.latest is not None else None
+                self.core.set_law(p.value, inputs)
                 self.get_logger().info(f"control law now {p.value}")
 
     # -- inputs ----------------------------------------------------------------------------

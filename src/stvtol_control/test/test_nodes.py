@@ -1,0 +1,251 @@
+"""Node tests over real DDS: the real plant + observer + controller in lockstep, switching,
+refused parameter changes, stale odometry → documented safe output."""
+
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import AccelStamped, PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Imu, JointState
+
+from stvtol_common.entry import RunFinished
+from stvtol_common.qos import lockstep_qos
+from stvtol_common.timing import TickClock, stamp_to_nanoseconds
+from stvtol_control.controller_node import ControllerNode
+from stvtol_control.observer_node import ObserverNode
+from stvtol_control.setpoint_node import SetpointNode
+from stvtol_dynamics.plant_node import PlantNode
+
+pytestmark = pytest.mark.ros
+CLOCK = TickClock(200.0)
+GROUND_TRUTH = "/stvtol/ground_truth/odom"
+
+
+class Recorder(Node):
+    def __init__(self, context):
+        super().__init__("recorder", context=context)
+        self.states, self.disturbances, self.commands, self.references = [], [], [], []
+        self.status = []
+        qos = lockstep_qos()
+        self.create_subscription(Odometry, "/stvtol/observer/state", self.states.append, qos)
+        self.create_subscription(AccelStamped, "/stvtol/observer/disturbance",
+                                 self.disturbances.append, qos)
+        self.create_subscription(JointState, "/stvtol/actuators/command", self.commands.append,
+                                 qos)
+        self.create_subscription(Odometry, "/stvtol/controller/reference",
+                                 self.references.append, qos)
+        self.create_subscription(DiagnosticArray, "/stvtol/controller/status",
+                                 self.status.append, qos)
+
+
+def params(**values):
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+def spin(executor, nodes, condition=None, seconds=15.0):
+    for node in nodes:
+        executor.add_node(node)
+    deadline = time.monotonic() + seconds
+    finished = None
+    while time.monotonic() < deadline:
+        try:
+            executor.spin_once(timeout_sec=0.05)
+        except RunFinished as run_finished:
+            finished = run_finished
+            for _ in range(30):
+                executor.spin_once(timeout_sec=0.01)
+            break
+        if condition is not None and condition():
+            break
+    return finished
+
+
+def destroy(executor, nodes):
+    for node in nodes:
+        executor.remove_node(node)
+        node.destroy_node()
+
+
+def ticks(messages):
+    return [CLOCK.tick_of(m.header.stamp) for m in messages]
+
+
+@pytest.mark.parametrize("kind,law", [("scfo", "esmc"), ("lesof", "pid")])
+def test_lockstep_loop_one_estimate_and_one_command_per_tick(ros_context, kind, law):
+    # The real plant; the observer and controller read the ground-truth odometry (same
+    # map_ned/base_link_frd format as the bridge), so no mocap is needed here.
+    plant = PlantNode(context=ros_context, parameter_overrides=params(
+        duration_s=0.25, input_timeout_s=3.0, start_timeout_s=10.0,
+        wait_for_subscribers=[GROUND_TRUTH + ":2", "/stvtol/imu:2"]))
+    observer = ObserverNode(context=ros_context, parameter_overrides=params(
+        kind=kind, odom_topic=GROUND_TRUTH))
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(
+        law=law, odom_topic=GROUND_TRUTH))
+    recorder = Recorder(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    nodes = [plant, observer, controller, recorder]
+    try:
+        finished = spin(executor, nodes)
+        assert finished is not None and finished.status == 0, finished and finished.reason
+        assert ticks(recorder.states) == list(range(50))
+        assert ticks(recorder.disturbances) == list(range(50))
+        assert ticks(recorder.commands) == list(range(50))
+        assert ticks(recorder.references) == list(range(50))
+        assert observer.counters["estimates"] == 50
+        assert observer.counters["odom_corrections"] == 50  # divisor 1: every tick corrected
+        assert controller.counters["safe_output_ticks"] == 0
+        # Hovering from the trim: the estimate follows the (ground-truth) pitch to < 1 mrad.
+        truth_pitch = plant.simulator.ground_truth().longitudinal[4]
+        o = recorder.states[-1].pose.pose.orientation
+        estimated_pitch = 2.0 * np.arctan2(o.y, o.w)
+        assert abs(estimated_pitch - truth_pitch) < 1e-3
+        for message in recorder.commands:
+            assert list(message.name) == ["left_servo", "right_servo", "left_motor",
+                                          "right_motor"]
+            assert all(np.isfinite(message.position))
+    finally:
+        destroy(executor, nodes)
+
+
+def test_kind_and_law_switching_and_refused_changes(ros_context):
+    observer = ObserverNode(context=ros_context)
+    controller = ControllerNode(context=ros_context)
+    try:
+        assert observer.observer.kind == "scfo"
+        # A bandwidth that makes the discrete observer unstable is refused with the reason.
+        result = observer.set_parameters([Parameter("omega_o", value=500.0)])[0]
+        assert not result.successful and "unstable" in result.reason and "ρ" in result.reason
+        assert observer.config["omega_o"] == 20.0
+        result = observer.set_parameters([Parameter("kind", value="kalman")])[0]
+        assert not result.successful and "not one of" in result.reason
+        result = observer.set_parameters([Parameter("control_rate_hz", value=100.0)])[0]
+        assert not result.successful and "read-only" in result.reason
+        before = observer.observer.z.copy()
+        assert observer.set_parameters([Parameter("kind", value="leso")])[0].successful
+        assert observer.observer.kind == "leso"
+        np.testing.assert_array_equal(observer.observer.z, before[:3])  # estimate taken over
+        assert observer.set_parameters([Parameter("omega_o", value=30.0)])[0].successful
+        np.testing.assert_allclose(observer.observer.gains[0], [90.0, 2700.0, 27000.0])
+        # Controller: to pid works; back to esmc works because an observer publishes.
+        assert controller.set_parameters([Parameter("law", value="pid")])[0].successful
+        assert controller.core.law == "pid"
+        assert controller.set_parameters([Parameter("law", value="esmc")])[0].successful
+        assert controller.core.law == "esmc"
+    finally:
+        observer.destroy_node()
+        controller.destroy_node()
+
+
+def test_esmc_is_refused_without_an_observer(ros_context):
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(law="pid"))
+    try:
+        result = controller.set_parameters([Parameter("law", value="esmc")])[0]
+        assert not result.successful and "needs an observer" in result.reason
+        assert controller.core.law == "pid"
+        result = controller.set_parameters([Parameter("lambda_pitch", value=5.0)])[0]
+        assert not result.successful and "read-only" in result.reason
+    finally:
+        controller.destroy_node()
+
+
+def test_invalid_startup_parameters_raise(ros_context):
+    with pytest.raises(ValueError, match="omega_o"):
+        ObserverNode(context=ros_context, parameter_overrides=params(omega_o=-3.0))
+    with pytest.raises(ValueError, match="unstable"):
+        ObserverNode(context=ros_context, parameter_overrides=params(omega_o=900.0))
+    with pytest.raises(ValueError, match="law"):
+        ControllerNode(context=ros_context, parameter_overrides=params(law="lqr"))
+
+
+class ImuDriver(Node):
+    """Publishes imu ticks 0..n−1 and odometry only for ticks < ``odom_until``."""
+
+    def __init__(self, context, odom_until):
+        super().__init__("driver", context=context)
+        self.imu_pub = self.create_publisher(Imu, "/stvtol/imu", lockstep_qos())
+        self.odom_pub = self.create_publisher(Odometry, "/stvtol/odom", lockstep_qos())
+        self.odom_until = odom_until
+        self.tick = 0
+
+    def publish_tick(self):
+        stamp = CLOCK.stamp(self.tick)
+        if self.tick < self.odom_until:
+            odom = Odometry()
+            odom.header.stamp = stamp
+            odom.header.frame_id, odom.child_frame_id = "map_ned", "base_link_frd"
+            odom.pose.pose.orientation.y = np.sin(np.radians(87.04) / 2)
+            odom.pose.pose.orientation.w = np.cos(np.radians(87.04) / 2)
+            self.odom_pub.publish(odom)
+        imu = Imu()
+        imu.header.stamp = stamp
+        self.imu_pub.publish(imu)
+        self.tick += 1
+
+
+def test_stale_odometry_holds_the_last_valid_command(ros_context):
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(
+        law="pid", odom_timeout_s=0.05, odom_wait_timeout_s=0.02))
+    driver = ImuDriver(ros_context, odom_until=20)
+    recorder = Recorder(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    nodes = [controller, driver, recorder]
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and controller.count_subscribers("/stvtol/imu") == 0:
+            executor.spin_once(timeout_sec=0.05)
+        while time.monotonic() < deadline and len(recorder.commands) < 60:
+            if driver.tick <= len(recorder.commands) + 1 and driver.tick < 60:
+                driver.publish_tick()
+            executor.spin_once(timeout_sec=0.02)
+        assert ticks(recorder.commands) == list(range(60))  # every tick answered once
+        # Odometry stops after tick 19; with a 50 ms timeout ticks ≥ 30 are stale.
+        assert controller.counters["safe_output_ticks"] == 60 - 30
+        last_valid = list(recorder.commands[29].position)
+        for message in recorder.commands[30:]:
+            assert list(message.position) == last_valid
+        assert len(recorder.references) == 30
+        assert controller.counters["odom_missing"] == 40  # each waited 20 ms, then went on
+        levels = [s.status[0].level for s in recorder.status]
+        assert DiagnosticStatus.STALE in levels
+        assert "odometry stale" in recorder.status[-1].status[0].message
+    finally:
+        destroy(executor, nodes)
+
+
+def test_setpoint_node_publishes_per_clock_tick(ros_context):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock as ClockMessage
+
+    node = SetpointNode(context=ros_context, parameter_overrides=params(
+        kind="sine", sine_amplitude_m=0.5, sine_period_s=1.0))
+    probe = Node("probe", context=ros_context)
+    received = []
+    probe.create_subscription(PoseStamped, "/stvtol/setpoint", received.append, lockstep_qos())
+    clock_pub = probe.create_publisher(ClockMessage, "/clock", QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    try:
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and node.count_subscribers("/clock") == 0:
+            executor.spin_once(timeout_sec=0.05)
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and probe.count_subscribers("/stvtol/setpoint") < 1:
+            executor.spin_once(timeout_sec=0.05)
+        clock_pub.publish(ClockMessage(clock=CLOCK.stamp(50)))  # t = 0.25 s: peak of the sine
+        while time.monotonic() < deadline and not received:
+            executor.spin_once(timeout_sec=0.05)
+        assert len(received) == 1
+        assert stamp_to_nanoseconds(received[0].header.stamp) == 50 * CLOCK.period_ns
+        assert received[0].pose.position.z == pytest.approx(0.5)
+        assert received[0].header.frame_id == "map_ned"
+    finally:
+        destroy(executor, [node, probe])
