@@ -204,6 +204,8 @@ class Recorder(Node):
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
                 continue
+            # The graph lists our own subscription's type too: follow the publishers' types.
+            types = sorted({p.topic_type for p in publishers})
             best_effort = any(
                 p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in publishers
             )
@@ -216,6 +218,12 @@ class Recorder(Node):
                     self.get_logger().warning(
                         f"{topic} has several types {types}; using {types[0]}"
                     )
+                self._subscribe(topic, types[0], best_effort, transient_local)
+            elif entry.msgtype not in types and entry.channel_id is None:
+                self.get_logger().warning(
+                    f"{topic} is published as {types[0]}, not {entry.msgtype}; following the "
+                    "publisher"
+                )
                 self._subscribe(topic, types[0], best_effort, transient_local)
             elif best_effort and not entry.best_effort and topic not in LATCHED_TOPICS:
                 self.get_logger().warning(

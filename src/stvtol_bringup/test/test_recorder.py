@@ -291,3 +291,36 @@ def test_status_diagnostics_and_config_file_match_the_parameters(ros_context, tm
     recorder.close()
     for node in (recorder, watcher):
         node.destroy_node()
+
+
+def test_contract_topic_published_with_another_type_is_followed(ros_context, tmp_path):
+    import os
+
+    import rclpy
+    from rclpy.context import Context
+
+    # A second context = a second DDS participant (one participant refuses two types per topic).
+    other = Context()
+    rclpy.init(context=other, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        recorder = make_recorder(ros_context, tmp_path / "retyped", discovery_period_s=0.05)
+        talker = Node("talker", context=other)
+        odd = talker.create_publisher(String, "/stvtol/setpoint", lockstep_qos())  # not a pose
+        executor = SingleThreadedExecutor(context=ros_context)
+        executor.add_node(recorder)
+        talker_executor = SingleThreadedExecutor(context=other)
+        talker_executor.add_node(talker)
+
+        def both_spun() -> bool:
+            talker_executor.spin_once(timeout_sec=0.0)
+            return odd.get_subscription_count() > 0
+
+        assert spin_until(executor, both_spun)
+        odd.publish(String(data="not a pose"))
+        assert spin_until(executor, lambda: recorder.counts().get("/stvtol/setpoint") == 1)
+        recorder.close()
+        recorder.destroy_node()
+        talker.destroy_node()
+    finally:
+        rclpy.shutdown(context=other)
+    assert read_rosbags(tmp_path / "retyped")["/stvtol/setpoint"][0].data == "not a pose"
