@@ -135,20 +135,18 @@ class Recorder(Node):
         self._status_timer = self.create_timer(
             self.params["status_period_s"], self.publish_status, clock=steady
         )
-        self.add_on_set_parameters_callback(self._on_period_change)
+        self.add_post_set_parameters_callback(self._on_period_change)
         self.discover()
         self.get_logger().info(f"recording into {self.writer.directory}")
 
     # -- parameters ---------------------------------------------------------------------------
-    def _on_period_change(self, parameters: list[Any]) -> Any:
-        from rcl_interfaces.msg import SetParametersResult
-
+    def _on_period_change(self, parameters: list[Any]) -> None:
+        """Apply accepted period changes (runs after the validator has accepted them)."""
         for parameter in parameters:
             if parameter.name == "discovery_period_s":
                 self._discovery_timer.timer_period_ns = int(parameter.value * 1e9)
             elif parameter.name == "flush_period_s":
                 self._flush_timer.timer_period_ns = int(parameter.value * 1e9)
-        return SetParametersResult(successful=True)
 
     # -- subscriptions ------------------------------------------------------------------------
     def _qos(self, topic: str, best_effort: bool, transient_local: bool) -> QoSProfile:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from bringup_helpers import pose_stamped, serialize, spin_until, stamp, write_bag
 from geometry_msgs.msg import PoseStamped
@@ -94,12 +95,14 @@ def test_playback_timing_rate_and_remapping(ros_context, tmp_path):
     # The recorded CDR bytes arrive unchanged, on the remapped topic only.
     assert [raw for _, raw in arrivals] == setpoints
     assert originals == []
-    # Original spacing 0.2 s at rate 2 → 0.1 s. Tolerance ±40 ms per gap: 1 ms scheduler poll
-    # plus one shared-core executor turn; the exact arithmetic is tested above.
+    # Original spacing 0.2 s at rate 2 → 0.1 s (rate 1 would give 0.2 s). Tolerances: median
+    # gap ±20 ms, each gap ±60 ms, span ±0.1 s — a 1 ms scheduler poll plus executor turns on a
+    # shared 2-core machine; the exact arithmetic is tested above.
     gaps = [(b - a) / 1e9 for (a, _), (b, _) in zip(arrivals, arrivals[1:], strict=False)]
-    assert all(abs(gap - 0.1) < 0.04 for gap in gaps), gaps
+    assert abs(float(np.median(gaps)) - 0.1) < 0.02, gaps
+    assert all(abs(gap - 0.1) < 0.06 for gap in gaps), gaps
     total = (arrivals[-1][0] - arrivals[0][0]) / 1e9
-    assert abs(total - 0.5) < 0.05, total
+    assert abs(total - 0.5) < 0.1, total
     for node in (player, listener):
         node.destroy_node()
 
@@ -153,3 +156,35 @@ def test_player_config_file_matches_the_parameters():
 
     config = yaml.safe_load((Path(__file__).parents[1] / "config" / "player.yaml").read_text())
     assert config["player"]["ros__parameters"] == {spec.name: spec.default for spec in SPECS}
+
+
+@pytest.mark.ros
+def test_player_console_script_plays_and_exits(ros_context, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    bag, setpoints = flight_bag(tmp_path / "bag")
+    listener = Node("listener", context=ros_context)
+    received: list[bytes] = []
+    listener.create_subscription(PoseStamped, "/stvtol/setpoint", received.append,
+                                 lockstep_qos(), raw=True)
+    config = Path(__file__).parents[1] / "config" / "player.yaml"
+    process = subprocess.Popen(
+        [str(Path(sys.executable).parent / "player"), "--ros-args", "--params-file",
+         str(config), "-p", f"bag:={bag}", "-p", "rate:=5.0", "-p", "wait_for_subscribers:=1",
+         "-p", "topics:=['/stvtol/setpoint']"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(listener)
+    try:
+        assert spin_until(executor, lambda: process.poll() is not None and
+                          len(received) == COUNT, timeout_s=15.0)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        stdout, stderr = process.communicate(timeout=10)
+    listener.destroy_node()
+    assert process.returncode == 0, stderr
+    assert f"published {COUNT} messages" in stdout
+    assert received == setpoints

@@ -257,8 +257,12 @@ def test_bad_runtime_change_is_refused(ros_context, tmp_path):
     recorder = make_recorder(ros_context, tmp_path / "params")
     result = recorder.set_parameters([Parameter("flush_period_s", value=0.0)])[0]
     assert not result.successful and "flush_period_s" in result.reason
+    assert recorder._flush_timer.timer_period_ns == 500_000_000  # unchanged
     result = recorder.set_parameters([Parameter("flush_period_s", value=0.2)])[0]
     assert result.successful
+    assert recorder._flush_timer.timer_period_ns == 200_000_000
+    result = recorder.set_parameters([Parameter("queue_depth", value=50)])[0]
+    assert not result.successful  # read-only
     recorder.close()
     recorder.destroy_node()
 

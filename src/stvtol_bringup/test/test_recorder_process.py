@@ -29,7 +29,9 @@ MESSAGES = 300
 
 
 def start_recorder(output: Path, *params: str) -> subprocess.Popen:
-    args = [str(BIN / "recorder"), "--ros-args", "-p", f"output:={output}",
+    config = Path(__file__).parents[1] / "config" / "recorder.yaml"
+    args = [str(BIN / "recorder"), "--ros-args", "--params-file", str(config),
+            "-p", f"output:={output}",
             "-p", "prefixes:=['/stvtol/ground_truth']"]
     for param in params:
         args += ["-p", param]
