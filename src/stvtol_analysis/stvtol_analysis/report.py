@@ -54,6 +54,9 @@ class Report:
                 f"max {m['hover_max']:.4f} m; tracking RMSE θ {m['track_theta']:.4f} rad, "
                 f"Z {m['track_Z']:.4f} m; estimation RMSE θ {m['est_theta']:.4f} rad"
             )
+        problems = sum(len(run.warnings) for run in self.runs)
+        if problems:
+            lines.append(f"  {problems} data warning(s); see report.md")
         for row in self.reductions:
             if row["metric"] in ("hover_total", "hover_rmse", "hover_max", "track_theta",
                                  "track_Z") and np.isfinite(row["reduction_percent"]):
@@ -146,6 +149,9 @@ def _write_markdown(report: Report, out: Path, pictures: Sequence[Path], t_start
     for name, (title, columns) in TABLES.items():
         lines += ["", f"## {title}", "", markdown_table(report.groups, columns, report.baseline),
                   "", f"CSV: `{name}.csv`"]
+    warnings = [f"- {run.path}: {w}" for run in report.runs for w in run.warnings]
+    if warnings:
+        lines += ["", "## Data warnings", "", *warnings]
     missing = sorted({k for m in report.metrics for k, v in m.items() if not np.isfinite(v)})
     if missing:
         lines += ["", "Not available from the recorded topics (shown as —): "

@@ -64,6 +64,9 @@ class RunSignals:
     estimated_disturbance: dict[str, Array] = field(default_factory=dict)
     position: Array | None = None
     target: Array | None = None
+    #: Data problems found while aligning (non-finite samples, repeated stamps); the samples
+    #: concerned are left out of the metrics and the report lists these lines.
+    warnings: list[str] = field(default_factory=list)
 
 
 def _pitch(path: Path, topic: str, quaternions: Array) -> Array:
@@ -103,6 +106,21 @@ def _disturbance(series: Series) -> dict[str, Array]:
         "d_q": series.fields["angular"][:, 1],
         "d_w": series.fields["linear"][:, 2],
     }
+
+
+def _data_warnings(streams: RunStreams) -> list[str]:
+    warnings = []
+    for topic, series in sorted(streams.series.items()):
+        bad = np.zeros(len(series), dtype=bool)
+        for values in series.fields.values():
+            bad |= ~np.all(np.isfinite(values.reshape(len(series), -1)), axis=1)
+        if np.any(bad):
+            warnings.append(f"{topic}: {int(bad.sum())} of {len(series)} messages hold NaN/Inf "
+                            "(left out of the metrics)")
+        repeated = int(np.sum(np.diff(series.stamps) == 0))
+        if repeated and topic != SETPOINT:
+            warnings.append(f"{topic}: {repeated} repeated header stamps (a tick recorded twice?)")
+    return warnings
 
 
 def default_label(streams: RunStreams) -> str:
@@ -170,6 +188,7 @@ def build_signals(
         position=position,
         target=target,
     )
+    signals.warnings.extend(_data_warnings(streams))
     if streams.has(OBSERVER_STATE):
         series = streams.series[OBSERVER_STATE]
         signals.estimate = aligned(

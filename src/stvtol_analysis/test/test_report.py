@@ -125,3 +125,23 @@ def test_directory_of_bags_and_explicit_labels(tmp_path, capsys):
     assert report_main([f"renamed={tmp_path / 'bags' / 'a'}", "-o", str(out),
                         "--no-figures"]) == 0
     assert "renamed (n=1)" in capsys.readouterr().out
+
+
+def test_non_finite_samples_are_left_out_and_reported(tmp_path, capsys):
+    run = full_run()
+    run.truth["u"] = run.truth["u"].copy()
+    run.truth["u"][[10, 20, 30]] = np.nan  # three corrupt ground-truth samples
+    bag = write_run(tmp_path / "nan", run)
+    signals = build_signals(load_run(bag))
+    # The helper derives reference and estimate from the truth, so they carry the NaN too.
+    assert signals.warnings == [
+        f"{topic}: 3 of 400 messages hold NaN/Inf (left out of the metrics)"
+        for topic in ("/stvtol/controller/reference", "/stvtol/ground_truth/odom",
+                      "/stvtol/observer/state")]
+    m = run_metrics(signals, window_s=0.5)
+    assert m["track_u"] == pytest.approx(0.2, abs=1e-7)  # over the 397 finite samples
+    assert m["est_u"] == pytest.approx(0.02, abs=1e-7)
+    out = tmp_path / "out"
+    assert report_main([str(bag), "-o", str(out), "--no-figures"]) == 0
+    assert "3 data warning(s)" in capsys.readouterr().out
+    assert "3 of 400 messages hold NaN/Inf" in (out / "report.md").read_text(encoding="utf8")
