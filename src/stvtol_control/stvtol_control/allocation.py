@@ -18,10 +18,12 @@ Array = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class ActuatorLimits:
-    """δ_max [rad], throttle range [0..1]."""
+    """δ_max [rad], throttle range [0..1]. The default idle throttle 0.05 keeps the motors
+    spinning (as real ESCs do in flight), which also keeps B invertible (no thrust: δ has no
+    effect)."""
 
     max_deflection: float = np.radians(30.0)
-    min_throttle: float = 0.0
+    min_throttle: float = 0.05
     max_throttle: float = 1.0
 
     def __post_init__(self) -> None:

@@ -45,7 +45,7 @@ class ControllerConfig:
     position: PositionLoopGains = field(default_factory=PositionLoopGains)
     lateral: LateralGains = field(default_factory=LateralGains)
     limits: ActuatorLimits = field(default_factory=ActuatorLimits)
-    position_prefilter_omega: float = 2.0  # [rad/s] for x and z
+    position_prefilter_omega: float = 4.0  # [rad/s] for x and z
     pitch_prefilter_omega: float = 15.0  # [rad/s]
 
     def __post_init__(self) -> None:
@@ -158,7 +158,8 @@ class FlightController:
         return full_state(x1, x2, horizontal)
 
     def _pid_input_gain(self, inputs: ControllerInputs) -> Array:
-        b = self.model.input_matrix(self._measured_state(inputs), self.previous_input)
+        b = self.model.input_matrix(self._measured_state(inputs),
+                                    self.model.interior_input(self.previous_input))
         gain = np.stack([b[..., 0, 0], b[..., 1, 1]], axis=-1)
         # Keep the scheduled gain away from zero (sign kept): the PID never divides by ~0.
         floor = 0.1 * np.abs(self._hover_gain())

@@ -93,7 +93,7 @@ class ESMC:
         g = self.gains
         x = np.asarray(estimate, dtype=float)
         x1, x2 = x[..., 0:2], x[..., 2:4]
-        u_p = np.asarray(previous_input, dtype=float)
+        u_p = self.model.interior_input(previous_input)
         state = full_state(x1, x2, horizontal)
         acceleration = self.model.accelerations(state, u_p)
         b = self.model.input_matrix(state, u_p)

@@ -29,6 +29,9 @@ from stvtol_dynamics.trim import hover_trim
 
 Array = NDArray[np.float64]
 
+#: Distance [rad, throttle] kept from the actuator limits when B is evaluated.
+INTERIOR_MARGIN = 1e-5
+
 #: Channel indices inside x₁, x₂, a and d̂.
 PITCH, ALTITUDE = 0, 1
 
@@ -95,6 +98,14 @@ class ChannelModel:
         j1, j2 = self.nominal.state_jacobians(np.broadcast_to(state, shape + (6,)),
                                               np.broadcast_to(self.reference_input, shape + (2,)))
         return f, b, j1, j2
+
+    def interior_input(self, inputs: ArrayLike) -> Array:
+        """u pulled 10⁻⁵ inside the actuator box: the nominal model clips its inputs, so a
+        central difference at a limit would see half (or no) slope."""
+        u = np.asarray(inputs, dtype=float)
+        limit = self.params.servo_max_deflection - INTERIOR_MARGIN
+        return np.stack([np.clip(u[..., 0], -limit, limit),
+                         np.clip(u[..., 1], INTERIOR_MARGIN, 1.0 - INTERIOR_MARGIN)], axis=-1)
 
     def input_matrix(self, state: ArrayLike, inputs: ArrayLike) -> Array:
         """B = ∂a/∂u at (x, u), shape (..., 2, 2); rows (q̇, ẇ), columns (δ, σ_T)."""

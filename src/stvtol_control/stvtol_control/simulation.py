@@ -16,10 +16,12 @@ observer comparison is made on identical data.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from stvtol_control.allocation import longitudinal_of
 from stvtol_control.controller import ControllerConfig, ControllerInputs, FlightController
@@ -32,6 +34,9 @@ from stvtol_dynamics.simulator import PlantSimulator
 from stvtol_wind.lumped import LumpedDryden, LumpedDrydenParameters
 
 Array = NDArray[np.float64]
+
+#: Ticks between two divergence checks of the plant (the check costs ~0.5 ms).
+DIVERGENCE_CHECK_EVERY = 10
 
 
 @dataclass(frozen=True)
@@ -62,6 +67,13 @@ class Scenario:
     wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
     noise: MeasurementNoise = field(default_factory=MeasurementNoise)
     start_upright: bool = False
+    #: The wind grows linearly from 0 to ``wind`` over this time [s] (0 = constant).
+    wind_ramp_time: float = 0.0
+    #: Deterministic injected (d_u, d_w, d_q)(t) added to the lumped disturbance, or None.
+    injected: Callable[[float], Array] | None = None
+    model: str = "3dof"
+    #: Initial (roll, yaw) perturbation [rad] for 6-DOF runs.
+    initial_roll_yaw: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass
@@ -89,8 +101,8 @@ def run(scenario: Scenario, params: VehicleParameters,
     n_ticks = int(round(scenario.duration / scenario.dt))
     model = ChannelModel(params)
     trim = model.trim
-    plant = PlantSimulator(plant_params or params, "3dof", scenario.dt, scenario.substeps,
-                           nominal_params=params)
+    plant = PlantSimulator(plant_params or params, scenario.model, scenario.dt,
+                           scenario.substeps, nominal_params=params)
     start = trim.longitudinal_state()
     if scenario.start_upright:
         start[L.LON_PITCH] = np.pi / 2
@@ -98,6 +110,13 @@ def run(scenario: Scenario, params: VehicleParameters,
     start[L.LON_X], start[L.LON_Z] = sp0[0], sp0[2]
     plant.reset(np.broadcast_to(start, batch + (6,)),
                 np.broadcast_to(trim.actuator_state(params), batch + (4,)))
+    if scenario.model == "6dof" and any(scenario.initial_roll_yaw):
+        state = plant.state.copy()
+        roll, yaw = scenario.initial_roll_yaw
+        perturbed = (Rotation.from_quat(state[..., 6:10].reshape(-1, 4))
+                     * Rotation.from_rotvec([roll, 0.0, yaw])).as_quat()
+        state[..., 6:10] = perturbed.reshape(state[..., 6:10].shape)
+        plant.set_state(state)
     observers: dict[str, Observer] = {
         name: make_observer(kind, model, cfg, batch) for name, (kind, cfg) in
         scenario.observers.items()}
@@ -108,7 +127,7 @@ def run(scenario: Scenario, params: VehicleParameters,
     controller.reset(np.broadcast_to([sp0[0], sp0[2]], batch + (2,)), start[L.LON_PITCH])
     generators = [np.random.default_rng([int(s), 7]) for s in seeds.ravel()]
     lumped = LumpedDryden(scenario.lumped, seeds) if scenario.lumped is not None else None
-    wind = np.broadcast_to(np.asarray(scenario.wind, float), batch + (3,))
+    full_wind = np.broadcast_to(np.asarray(scenario.wind, float), batch + (3,))
     noise = scenario.noise
     scales = np.array([noise.pitch, noise.position, noise.position, noise.velocity, noise.gyro])
 
@@ -122,7 +141,10 @@ def run(scenario: Scenario, params: VehicleParameters,
     d_lumped = np.zeros(batch + (3,))
     for k in range(n_ticks):
         t = k * scenario.dt
-        truth = plant.ground_truth().longitudinal
+        ramp = 1.0 if scenario.wind_ramp_time <= 0.0 else min(1.0, t / scenario.wind_ramp_time)
+        wind = ramp * full_wind
+        ground_truth = plant.ground_truth()
+        truth = ground_truth.longitudinal
         draws = np.stack([g.standard_normal(5) for g in generators]).reshape(batch + (5,))
         noisy = draws * scales
         y = np.stack([truth[..., L.LON_PITCH] + noisy[..., 0],
@@ -144,7 +166,9 @@ def run(scenario: Scenario, params: VehicleParameters,
             velocity=np.stack([horizontal[..., 1], w_meas], axis=-1), pitch=y[..., 0],
             pitch_rate=q_meas,
             estimate=None if driver is None else driver.estimate,
-            disturbance=None if driver is None else driver.disturbance)
+            disturbance=None if driver is None else driver.disturbance,
+            quaternion=ground_truth.quaternion if scenario.model == "6dof" else None,
+            body_rates=ground_truth.body_rates if scenario.model == "6dof" else None)
         output = controller.step(inputs)
         command = output.command
         if lumped is not None:
@@ -152,6 +176,8 @@ def run(scenario: Scenario, params: VehicleParameters,
             d_lumped = np.zeros(batch + (3,))
             d_lumped[..., L.D_W] = dq_dw[..., 1]
             d_lumped[..., L.D_Q] = dq_dw[..., 0]
+        if scenario.injected is not None:
+            d_lumped = d_lumped + np.broadcast_to(scenario.injected(t), batch + (3,))
         true_d = plant.true_disturbance(command, wind, d_lumped)
         out["truth"].append(truth)
         out["disturbance"].append(np.stack([true_d[..., L.D_Q], true_d[..., L.D_W]], axis=-1))
@@ -164,9 +190,10 @@ def run(scenario: Scenario, params: VehicleParameters,
         if lumped is not None:
             lumped.step(scenario.dt)
         previous_command = command
-        diverged = plant.divergence()
-        if diverged is not None:
-            break
+        if k % DIVERGENCE_CHECK_EVERY == 0 or k == n_ticks - 1:
+            diverged = plant.divergence()
+            if diverged is not None:
+                break
     return RunResult(
         time=np.arange(len(out["truth"])) * scenario.dt,
         **{k: np.asarray(v) for k, v in out.items()},
