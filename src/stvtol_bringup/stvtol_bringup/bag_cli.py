@@ -45,7 +45,9 @@ def _info(path: Path) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``stvtol-bag``."""
-    parser = argparse.ArgumentParser(prog="stvtol-bag", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="stvtol-bag", description="Bag tools (no ROS runtime): info, repair."
+    )
     commands = parser.add_subparsers(dest="command", required=True)
     info = commands.add_parser("info", help="summarise a bag")
     info.add_argument("bag", type=Path)
