@@ -14,8 +14,8 @@
   2-channel open-loop error matrix (off-diagonal Jacobian terms included). An observer is
   accepted only if the spectral radius ρ(Φ) < 1 − margin, otherwise
   :class:`ObserverStabilityError` names the gains, Δt and ρ. Bounds at the defaults
-  (200 Hz, hover Jacobians), measured by ``test_gains``: LESO is stable for ω_o·Δt up to
-  ≈ 1.1, SCFO up to ≈ 0.8 (ω_o ≲ 160 rad/s); the default ω_o = 40 rad/s gives ω_o·Δt = 0.2.
+  (200 Hz, hover Jacobians), measured by ``test_gains``: LESO is stable up to ω_o = 107 rad/s
+  (ω_o·Δt = 0.54), SCFO up to 79 rad/s (0.40); the default ω_o = 20 rad/s gives 0.1.
 """
 
 from __future__ import annotations

@@ -57,7 +57,7 @@ class ObserverConfig:
     """Settings shared by all observers. ``fal_delta`` is LESOF's δ_f per channel (θ [rad],
     z [m]); ``use_jacobians``/``use_rate_state`` are the SCFO ablation switches."""
 
-    omega: float = 40.0
+    omega: float = 20.0
     dt: float = 0.005
     fal_delta: tuple[float, float] = (0.02, 0.01)
     use_jacobians: bool = True
@@ -256,8 +256,11 @@ class SCFO(Observer):
         return gains
 
     def linearised_gains(self) -> Array:
-        """Without x̂₄ the error system is third order (ḋ is an input, not a state)."""
-        return self.gains if self.config.use_rate_state else self.gains[:, :3]
+        """Without x̂₄ (switched off, or β₄ = 0 so it is never injected and stays 0) the error
+        system is third order: ḋ is an input, not a state."""
+        if self.config.use_rate_state and np.any(self.gains[:, 3] != 0.0):
+            return self.gains
+        return self.gains[:, :3]
 
     def stability_jacobians(self) -> tuple[Array | None, Array | None]:
         if not self.config.use_jacobians:

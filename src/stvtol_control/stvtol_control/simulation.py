@@ -138,7 +138,6 @@ def run(scenario: Scenario, params: VehicleParameters,
     dist_est: dict[str, list[Array]] = {k: [] for k in observers}
     previous_command = np.broadcast_to(trim.command(), batch + (4,)).copy()
     diverged = None
-    d_lumped = np.zeros(batch + (3,))
     for k in range(n_ticks):
         t = k * scenario.dt
         ramp = 1.0 if scenario.wind_ramp_time <= 0.0 else min(1.0, t / scenario.wind_ramp_time)
@@ -171,9 +170,9 @@ def run(scenario: Scenario, params: VehicleParameters,
             body_rates=ground_truth.body_rates if scenario.model == "6dof" else None)
         output = controller.step(inputs)
         command = output.command
+        d_lumped = np.zeros(batch + (3,))
         if lumped is not None:
             dq_dw = lumped.value
-            d_lumped = np.zeros(batch + (3,))
             d_lumped[..., L.D_W] = dq_dw[..., 1]
             d_lumped[..., L.D_Q] = dq_dw[..., 0]
         if scenario.injected is not None:
