@@ -20,6 +20,12 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- the graph runner starts these packages' nodes -->
+  <exec_depend>stvtol_dynamics</exec_depend>
+  <exec_depend>stvtol_wind</exec_depend>
+  <exec_depend>stvtol_mocap_bridge</exec_depend>
+  <exec_depend>stvtol_control</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 

@@ -12,12 +12,13 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),
         (f"share/{package_name}/config", glob("config/*.yaml")),
+        (f"share/{package_name}/scenarios", glob("scenarios/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="stvtol team",
     maintainer_email="stvtol@example.com",
-    description="Bring-up of the stvtol graph: bag recorder, bag player, bag tools",
+    description="Bring-up of the stvtol graph: scenarios, graph runner, bag recorder/player/tools",
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={
@@ -25,6 +26,7 @@ setup(
             "recorder = stvtol_bringup.recorder:main",
             "player = stvtol_bringup.player:main",
             "stvtol-bag = stvtol_bringup.bag_cli:main",
+            "stvtol-sim = stvtol_bringup.sim_cli:main",
         ]
     },
 )

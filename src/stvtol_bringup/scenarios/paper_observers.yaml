@@ -1,0 +1,29 @@
+scenario: paper_observers
+description: "Paper §4.2: sine X target, lumped Dryden pitch/vertical disturbance, the same ESMC fed by SCFO, LESOF or LESO."
+duration_s: 30.0
+control_rate_hz: 200.0
+controller: ssmc
+observer: scfo
+seeds: [1, 2, 3]
+nodes:
+  plant:
+    model: 3dof
+    initial_position: [0.0, 0.0, 0.0]
+    initial_attitude: upright
+    wind_lumped_topics: ["/wind/dryden/lumped"]
+  dryden:
+    mode: lumped
+  mocap_emulator:
+    rate_divisor: 1
+    latency_ticks: 1
+  bridge: {}
+  observer: {}
+  controller:
+    initial_setpoint: [0.0, 0.0, 0.0]
+  setpoint:
+    kind: sine
+    position: [0.0, 0.0, 0.0]
+    sine_axis: x
+    sine_amplitude_m: 1.0
+    sine_period_s: 10.0
+  recorder: {}

@@ -1,0 +1,249 @@
+"""Start a planned run's nodes and supervise it (DESIGN.md §1, §4).
+
+Two ways, same nodes and parameter files:
+
+* :class:`ProcessGraph` — every node its own OS process, started exactly as ``ros2 run`` would
+  (``<exe> --ros-args --params-file <node>.yaml``), output to ``<bag>/../logs/<node>.log``;
+* :class:`ComposedGraph` — every node constructed in this process with the same
+  ``--ros-args --params-file`` arguments, all on one executor (SingleThreaded or Events).
+
+:func:`supervise` drives either: it holds the run at the start gate (:class:`RunnerNode`),
+releases it, shows progress, and ends it when the plant finishes, when any node dies (naming it
+and its exit reason), on Ctrl-C, or on a timeout — then stops every remaining node, the
+recorder last so that the bag is complete. Nothing keeps running afterwards.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import signal
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from stvtol_bringup.graph import NODES
+from stvtol_bringup.runner_node import RunnerNode
+from stvtol_bringup.scenario import RunPlan
+from stvtol_common.entry import RunFinished
+
+#: How long nodes get to exit after SIGINT before SIGKILL [s].
+STOP_TIMEOUT_S = 15.0
+#: Composed mode: wall time to keep spinning after the end, so queued messages are delivered.
+COMPOSED_DRAIN_S = 0.5
+
+
+@dataclass
+class RunOutcome:
+    """How a run ended: ``status`` 0 = the plant completed its duration."""
+
+    status: int
+    reason: str
+    wall_time_s: float = 0.0
+    real_time_factor: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        """True when the run completed."""
+        return self.status == 0
+
+
+def resolve_executable(package: str, executable: str) -> str:
+    """The node executable: beside this Python (console scripts of the venv), else the
+    ``ros2 run`` location ``<prefix>/lib/<package>/<executable>`` from the ament index."""
+    candidate = Path(sys.executable).with_name(executable)
+    if candidate.is_file():
+        return str(candidate)
+    try:
+        from ament_index_python.packages import get_package_prefix
+
+        installed = Path(get_package_prefix(package)) / "lib" / package / executable
+        if installed.is_file():
+            return str(installed)
+    except (ImportError, LookupError, OSError, ValueError):
+        pass
+    raise FileNotFoundError(f"executable '{executable}' of package '{package}' not found")
+
+
+def _last_line(path: Path) -> str:
+    try:
+        lines = [line for line in path.read_text(errors="replace").splitlines() if line.strip()]
+    except OSError:
+        return ""
+    errors = [line.removeprefix("error: ") for line in lines if line.startswith("error:")]
+    return (errors or lines or [""])[-1]
+
+
+class ProcessGraph:
+    """Each node in its own process."""
+
+    def __init__(self, plan: RunPlan, parameter_files: dict[str, Path], log_dir: Path) -> None:
+        self.plan = plan
+        self.parameter_files = parameter_files
+        self.log_dir = log_dir
+        self.processes: dict[str, subprocess.Popen] = {}
+
+    def start(self) -> None:
+        """Spawn every node (registry order, plant last)."""
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        environment = dict(os.environ)
+        environment.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        environment["PYTHONUNBUFFERED"] = "1"
+        for name in self.plan.parameters:
+            spec = NODES[name]
+            command = [resolve_executable(spec.package, spec.executable), "--ros-args",
+                       "--params-file", str(self.parameter_files[name])]
+            log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in stop()
+            self.processes[name] = subprocess.Popen(
+                command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                env=environment, start_new_session=True)
+            log.close()  # the child holds its own descriptor
+
+    def poll(self) -> RunOutcome | None:
+        """The outcome once the plant has exited or another node died, else None."""
+        plant = self.processes.get("plant")
+        for name, process in self.processes.items():
+            code = process.poll()
+            if code is None or name == "plant":
+                continue
+            return RunOutcome(1, f"node '{name}' exited with status {code} before the end of "
+                                 f"the run: {_last_line(self.log_dir / f'{name}.log')}")
+        if plant is not None and plant.poll() is not None:
+            return RunOutcome(plant.returncode, _last_line(self.log_dir / "plant.log"))
+        return None
+
+    def stop(self) -> None:
+        """SIGINT every live node (the recorder after the others), then SIGKILL stragglers."""
+        order = [n for n in self.processes if n != "recorder"] + (
+            ["recorder"] if "recorder" in self.processes else [])
+        for group in ([n for n in order if n != "recorder"], ["recorder"]):
+            live = [self.processes[n] for n in group if n in self.processes
+                    and self.processes[n].poll() is None]
+            for process in live:
+                process.send_signal(signal.SIGINT)
+            deadline = time.monotonic() + STOP_TIMEOUT_S
+            for process in live:
+                try:
+                    process.wait(timeout=max(0.1, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait()
+
+    def kill(self, name: str) -> None:
+        """SIGKILL one node (used by tests)."""
+        self.processes[name].kill()
+
+
+class ComposedGraph:
+    """Every node in this process on one executor."""
+
+    def __init__(self, plan: RunPlan, parameter_files: dict[str, Path], context: Any) -> None:
+        self.plan = plan
+        self.parameter_files = parameter_files
+        self.context = context
+        self.nodes: dict[str, Any] = {}
+        self.outcome: RunOutcome | None = None
+
+    def start(self) -> None:
+        """Construct every node with its params file (as ``--ros-args --params-file``)."""
+        for name in self.plan.parameters:
+            module_name, class_name = NODES[name].node_class.split(":")
+            node_class = getattr(importlib.import_module(module_name), class_name)
+            try:
+                self.nodes[name] = node_class(
+                    context=self.context,
+                    cli_args=["--ros-args", "--params-file", str(self.parameter_files[name])])
+            except ValueError as error:
+                raise RuntimeError(f"node '{name}' failed to start: {error}") from error
+
+    def node_of(self, error: BaseException) -> str:
+        """Which of our nodes a callback exception came from (by the frames' ``self``)."""
+        for frame, _ in traceback.walk_tb(error.__traceback__):
+            owner = frame.f_locals.get("self")
+            for name, node in self.nodes.items():
+                if owner is node:
+                    return name
+        return "unknown node"
+
+    def poll(self) -> RunOutcome | None:
+        """The outcome once recorded by :meth:`spin_once`, else None."""
+        return self.outcome
+
+    def spin_once(self, executor: Any, timeout: float) -> None:
+        """Spin once, turning the plant's ``RunFinished`` or any node's exception into the
+        run's outcome."""
+        try:
+            executor.spin_once(timeout_sec=timeout)
+        except RunFinished as finished:
+            self.outcome = RunOutcome(finished.status, finished.reason)
+        except Exception as error:  # noqa: BLE001 - a node died: report which and why
+            self.outcome = RunOutcome(1, f"node '{self.node_of(error)}' failed: "
+                                         f"{type(error).__name__}: {error}")
+
+    def stop(self) -> None:
+        """Close every node (the recorder last, so its bag is complete)."""
+        for name in [n for n in self.nodes if n != "recorder"] + (
+                ["recorder"] if "recorder" in self.nodes else []):
+            node = self.nodes[name]
+            close = getattr(node, "close", None)
+            if callable(close):
+                close()
+            node.destroy_node()
+        self.nodes.clear()
+
+
+def supervise(
+    plan: RunPlan,
+    graph: ProcessGraph | ComposedGraph,
+    runner: RunnerNode,
+    executor: Any,
+    start_timeout_s: float = 60.0,
+    run_timeout_s: float | None = None,
+) -> RunOutcome:
+    """Gate, run and stop ``graph``; returns how the run ended."""
+    started = time.monotonic()
+    deadline = started + start_timeout_s
+    outcome: RunOutcome | None = None
+    spin = (graph.spin_once if isinstance(graph, ComposedGraph)
+            else lambda ex, timeout: ex.spin_once(timeout_sec=timeout))
+    try:
+        graph.start()
+        while outcome is None:
+            spin(executor, 0.02)
+            outcome = graph.poll()
+            if outcome is not None:
+                break
+            now = time.monotonic()
+            if not runner.released:
+                missing = runner.missing()
+                if not missing:
+                    runner.release()
+                    if run_timeout_s is not None:
+                        deadline = now + run_timeout_s
+                    else:
+                        deadline = float("inf")
+                elif now > deadline:
+                    outcome = RunOutcome(1, f"graph not connected after {start_timeout_s:g} s: "
+                                            f"{'; '.join(missing[:6])}")
+            elif now > deadline:
+                outcome = RunOutcome(1, f"run did not finish within {run_timeout_s:g} s")
+    except KeyboardInterrupt:
+        outcome = RunOutcome(130, "interrupted (Ctrl-C): nodes stopped, bag closed")
+    except RuntimeError as error:  # a composed node failed to construct
+        outcome = RunOutcome(1, str(error))
+    finally:
+        if isinstance(graph, ComposedGraph):
+            # The plant ended the run inside a callback: let the other nodes (the recorder
+            # above all) take what is still queued for them before they are closed.
+            drain_until = time.monotonic() + COMPOSED_DRAIN_S
+            while time.monotonic() < drain_until:
+                executor.spin_once(timeout_sec=0.02)
+        graph.stop()
+        runner.close()
+    outcome.wall_time_s = time.monotonic() - started
+    outcome.real_time_factor = runner.real_time_factor()
+    return outcome

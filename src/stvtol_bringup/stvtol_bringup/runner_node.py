@@ -1,0 +1,98 @@
+"""The graph runner's own ROS node: the start gate, ``/stvtol/run/info`` and progress.
+
+The start gate holds the run until the whole graph is connected — every node of the plan is
+on the graph, the recorder subscribes to every recorded topic that has a publisher, and the set
+of (topic, subscriber) pairs has been stable for ``settle_s`` — then publishes the run info
+(transient local). The plant, started with ``wait_for_run_info``, emits tick 0 only then, so
+no node misses a tick. Progress (sim time from ``/clock``, real-time factor) is drawn with tqdm.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+
+import yaml
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from tqdm import tqdm
+
+from stvtol_bringup.contract import DEFAULT_PREFIXES, wanted
+from stvtol_bringup.graph import RUN_INFO
+from stvtol_common.qos import latched_qos
+from stvtol_common.timing import stamp_to_seconds
+
+
+class RunnerNode(Node):
+    """Gate, run info and progress bar for one run."""
+
+    def __init__(self, node_names: Iterable[str], run_info: dict, duration_s: float,
+                 show_progress: bool = True, settle_s: float = 0.5, **kwargs: object) -> None:
+        super().__init__("stvtol_sim", **kwargs)
+        self.expected_nodes = set(node_names)
+        self.run_info_text = yaml.safe_dump(run_info, sort_keys=True)
+        self.settle_s = settle_s
+        self.duration_s = duration_s
+        self.info_pub = self.create_publisher(String, RUN_INFO, latched_qos())
+        self.released = False
+        self.sim_time = 0.0
+        self.wall_start: float | None = None
+        self._last_pairs: frozenset | None = None
+        self._stable_since = time.monotonic()
+        self.bar = tqdm(total=round(duration_s, 3), unit="sim s", disable=not show_progress,
+                        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}{postfix}]",
+                        dynamic_ncols=True, mininterval=0.25)
+        self.create_subscription(Clock, "/clock", self._on_clock,
+                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+    # -- start gate ------------------------------------------------------------------------
+    def missing(self) -> list[str]:
+        """What still keeps the graph from being connected (empty when it is)."""
+        present = {name for name, _ in self.get_node_names_and_namespaces()}
+        missing = [f"node '{n}' not on the graph" for n in sorted(self.expected_nodes - present)]
+        if missing:
+            return missing
+        pairs = set()
+        for topic, _types in self.get_topic_names_and_types():
+            subscribers = {info.node_name for info in self.get_subscriptions_info_by_topic(topic)}
+            pairs.update((topic, node) for node in subscribers)
+            recorded = "recorder" in self.expected_nodes and wanted(topic, [RUN_INFO],
+                                                                    DEFAULT_PREFIXES)
+            publishers = {info.node_name for info in self.get_publishers_info_by_topic(topic)}
+            if recorded and publishers - {"recorder"} and "recorder" not in subscribers:
+                missing.append(f"recorder not yet subscribed to {topic}")
+        frozen = frozenset(pairs)
+        if frozen != self._last_pairs:
+            self._last_pairs = frozen
+            self._stable_since = time.monotonic()
+        if time.monotonic() - self._stable_since < self.settle_s:
+            missing.append("graph still changing")
+        return missing
+
+    def release(self) -> None:
+        """Publish the run info: the plant starts."""
+        self.info_pub.publish(String(data=self.run_info_text))
+        self.released = True
+        self.wall_start = time.monotonic()
+
+    # -- progress --------------------------------------------------------------------------
+    def _on_clock(self, message: Clock) -> None:
+        self.sim_time = stamp_to_seconds(message.clock)
+        if self.wall_start is None:
+            return
+        shown = round(min(self.sim_time, self.duration_s), 3)
+        if shown - self.bar.n >= 0.25 or shown >= self.duration_s:
+            self.bar.set_postfix_str(f"RTF {self.real_time_factor():.2f}", refresh=False)
+            self.bar.update(shown - self.bar.n)
+
+    def real_time_factor(self) -> float:
+        """Sim seconds per wall second since tick 0."""
+        if self.wall_start is None:
+            return 0.0
+        return self.sim_time / max(time.monotonic() - self.wall_start, 1e-9)
+
+    def close(self) -> None:
+        """Finish the progress bar."""
+        self.bar.close()

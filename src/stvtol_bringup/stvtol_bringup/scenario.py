@@ -1,0 +1,239 @@
+"""Scenarios: a YAML file naming the nodes of a run and their ROS parameters (ROS-free).
+
+    scenario: paper_fawg_hover            # name (bag directories are named after it)
+    description: ...
+    duration_s: 90.0                      # sim time
+    control_rate_hz: 200.0
+    controller: ssmc                      # ssmc (ESMC law) | pid   — overridable per run
+    observer: scfo                        # scfo | leso | lesof     — overridable per run
+    seeds: [1, 2, 3]                      # the seeds an experiment runs (``--seed`` picks one)
+    nodes:                                # which nodes run, each with its ros__parameters
+      plant: {wind_velocity_topics: ["/wind/fawg/velocity"]}
+      fawg: {profile: paper}
+      ...
+
+:func:`plan_run` turns a scenario plus the per-run choices into a :class:`RunPlan`: every
+node's final parameters (the scenario's, then what the run fixes: seeds, duration, timing
+mode, observer kind, controller law, sim time, the recorder's output), ready to be written as
+standard ``<node>: ros__parameters:`` files.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from stvtol_bringup.graph import NODES
+from stvtol_common.resources import package_file
+
+CONTROLLERS = {"ssmc": "esmc", "pid": "pid"}
+OBSERVERS = ("scfo", "leso", "lesof")
+TOP_LEVEL_KEYS = {"scenario", "description", "duration_s", "control_rate_hz", "controller",
+                  "observer", "seeds", "nodes"}
+#: The plant's start timeout [s]; longer than the runner's gate so the runner reports first.
+PLANT_START_TIMEOUT_S = 300.0
+#: Seed offsets so that each random source of a run has its own stream (documented).
+SEED_OFFSETS = {"plant": 0, "dryden": 1000, "fawg": 2000, "mocap_emulator": 3000}
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed; the message names the file and the problem."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario file."""
+
+    name: str
+    description: str
+    duration_s: float
+    control_rate_hz: float
+    controller: str
+    observer: str
+    seeds: tuple[int, ...]
+    nodes: dict[str, dict[str, Any]]
+    source: Path
+
+
+@dataclass
+class RunPlan:
+    """Everything one run needs: per-node parameters, the output bag, the run info."""
+
+    scenario: Scenario
+    controller: str
+    observer: str
+    seed: int
+    realtime: bool
+    output: Path
+    parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
+    display_label: str | None = None  # the report's label (default: controller/observer)
+
+    @property
+    def label(self) -> str:
+        """``<controller>_<observer>_seed<N>``: the bag directory name."""
+        return f"{self.controller}_{self.observer}_seed{self.seed}"
+
+    def run_info(self) -> dict[str, Any]:
+        """What goes into ``/stvtol/run/info`` (and so into the bag)."""
+        return {
+            "label": self.display_label or f"{self.controller}/{self.observer}",
+            "scenario": self.scenario.name,
+            "description": self.scenario.description,
+            "controller": self.controller,
+            "observer": self.observer,
+            "seed": self.seed,
+            "mode": "realtime" if self.realtime else "lockstep",
+            "duration_s": self.scenario.duration_s,
+            "control_rate_hz": self.scenario.control_rate_hz,
+            "code_version": code_version(),
+            "parameters": self.parameters,
+        }
+
+    def write_parameter_files(self, directory: Path) -> dict[str, Path]:
+        """One ``<node>.yaml`` per node in ``directory``; returns node → path."""
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = {}
+        for name, parameters in self.parameters.items():
+            path = directory / f"{name}.yaml"
+            path.write_text(yaml.safe_dump({name: {"ros__parameters": parameters}},
+                                           sort_keys=True))
+            paths[name] = path
+        return paths
+
+
+def code_version() -> str:
+    """``git describe`` of the workspace, or 'unknown' outside a git checkout."""
+    try:
+        result = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
+                                text=True, timeout=5, cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return result.stdout.strip() or "unknown"
+
+
+def builtin_scenarios() -> dict[str, Path]:
+    """Name → path of the scenarios shipped in ``share/stvtol_bringup/scenarios``."""
+    directory = package_file("stvtol_bringup", "scenarios", Path(__file__).resolve().parent.parent)
+    return {path.stem: path for path in sorted(directory.glob("*.yaml"))}
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a built-in scenario by name or a scenario file by path, validated."""
+    path = Path(name_or_path)
+    if not path.is_file():
+        known = builtin_scenarios()
+        if str(name_or_path) not in known:
+            raise ScenarioError(f"no scenario file or built-in scenario '{name_or_path}' "
+                                f"(built-in: {', '.join(known) or 'none'})")
+        path = known[str(name_or_path)]
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise ScenarioError(f"{path}: cannot read scenario: {error}") from error
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: a scenario is a mapping, got {type(data).__name__}")
+    unknown = sorted(set(data) - TOP_LEVEL_KEYS)
+    if unknown:
+        raise ScenarioError(f"{path}: unknown key(s) {unknown}; allowed: {sorted(TOP_LEVEL_KEYS)}")
+    nodes = data.get("nodes")
+    if not isinstance(nodes, dict) or "plant" not in nodes:
+        raise ScenarioError(f"{path}: 'nodes' must be a mapping that includes 'plant'")
+    unknown_nodes = sorted(set(nodes) - set(NODES))
+    if unknown_nodes:
+        raise ScenarioError(f"{path}: unknown node(s) {unknown_nodes}; known: {sorted(NODES)}")
+    for node, parameters in nodes.items():
+        if parameters is not None and not isinstance(parameters, dict):
+            raise ScenarioError(f"{path}: parameters of node '{node}' must be a mapping")
+    controller = data.get("controller", "ssmc")
+    observer = data.get("observer", "scfo")
+    _check_choice(path, "controller", controller, CONTROLLERS)
+    _check_choice(path, "observer", observer, OBSERVERS)
+    duration, rate = data.get("duration_s", 10.0), data.get("control_rate_hz", 200.0)
+    for key, value in (("duration_s", duration), ("control_rate_hz", rate)):
+        if isinstance(value, bool) or not isinstance(value, int | float) or value <= 0:
+            raise ScenarioError(f"{path}: '{key}' must be a positive number, got {value!r}")
+    seeds = data.get("seeds", [1])
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
+        raise ScenarioError(f"{path}: 'seeds' must be a non-empty list of integers")
+    return Scenario(
+        name=str(data.get("scenario", path.stem)),
+        description=str(data.get("description", "")),
+        duration_s=float(duration),
+        control_rate_hz=float(rate),
+        controller=controller,
+        observer=observer,
+        seeds=tuple(seeds),
+        nodes={node: dict(parameters or {}) for node, parameters in nodes.items()},
+        source=path,
+    )
+
+
+def _check_choice(path: Path, key: str, value: Any, allowed: Any) -> None:
+    if value not in allowed:
+        raise ScenarioError(f"{path}: '{key}' = {value!r} is not one of {sorted(allowed)}")
+
+
+def plan_run(
+    scenario: Scenario,
+    output_root: Path,
+    controller: str | None = None,
+    observer: str | None = None,
+    seed: int | None = None,
+    realtime: bool = False,
+    output: Path | None = None,
+) -> RunPlan:
+    """Resolve a run of ``scenario``: per-node parameters and the bag path.
+
+    The bag goes to ``output`` or ``<output_root>/<scenario>/<controller>_<observer>_seed<N>``.
+    """
+    controller = controller or scenario.controller
+    observer = observer or scenario.observer
+    if controller not in CONTROLLERS:
+        raise ScenarioError(f"controller '{controller}' is not one of {sorted(CONTROLLERS)}")
+    if observer not in OBSERVERS:
+        raise ScenarioError(f"observer '{observer}' is not one of {list(OBSERVERS)}")
+    seed = scenario.seeds[0] if seed is None else seed
+    plan = RunPlan(scenario, controller, observer, seed, realtime, Path())
+    plan.output = output or Path(output_root) / scenario.name / plan.label
+    lockstep = not realtime
+    for name in NODES:  # registry order = start order
+        if name not in scenario.nodes:
+            continue
+        parameters = dict(scenario.nodes[name])
+        if NODES[name].sim_time:
+            parameters["use_sim_time"] = True
+        if name in SEED_OFFSETS:
+            parameters["seed"] = seed + SEED_OFFSETS[name]
+        if name == "plant":
+            parameters.update(duration_s=scenario.duration_s,
+                              control_rate_hz=scenario.control_rate_hz,
+                              mode="realtime" if realtime else "lockstep",
+                              wait_for_run_info=True,
+                              # the runner's own start gate gives up first, with the details
+                              start_timeout_s=PLANT_START_TIMEOUT_S)
+        elif name in ("dryden", "fawg", "mocap_emulator", "bridge", "observer", "controller",
+                      "setpoint"):
+            parameters["lockstep"] = lockstep
+        if name in ("observer", "controller", "mocap_emulator"):
+            parameters["control_rate_hz"] = scenario.control_rate_hz
+        if name in ("observer", "controller", "bridge") and "mocap_emulator" in scenario.nodes:
+            # Consumers of /stvtol/odom must know when a mocap sample belongs to a tick.
+            mocap = scenario.nodes["mocap_emulator"]
+            divisor, latency = int(mocap.get("rate_divisor", 1)), int(mocap.get("latency_ticks", 1))
+            if name == "bridge":
+                parameters["expected_rate_hz"] = scenario.control_rate_hz / divisor
+            else:
+                parameters["odom_divisor"] = divisor
+                parameters["odom_latency_ticks"] = latency
+        if name == "observer":
+            parameters["kind"] = observer
+        if name == "controller":
+            parameters["law"] = CONTROLLERS[controller]
+        if name == "recorder":
+            parameters["output"] = str(plan.output)
+        plan.parameters[name] = parameters
+    return plan

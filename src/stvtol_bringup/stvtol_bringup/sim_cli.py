@@ -1,0 +1,185 @@
+"""``stvtol-sim``: run a scenario's node graph (DESIGN.md §1, §4, §10).
+
+    stvtol-sim run <scenario> [--controller ssmc|pid] [--observer scfo|leso|lesof] [--seed N]
+                              [--out DIR] [--composed] [--executor single|events] [--realtime]
+    stvtol-sim list
+
+A run writes ``DIR`` (default ``bags/<scenario>/<controller>_<observer>_seed<N>``) holding
+``bag/`` (the rosbag2/MCAP recording), ``params/`` (one ros__parameters file per node, exactly
+what each node was started with) and ``logs/`` (process mode: each node's output). Exit status
+0 when the run completed; 1 with the reason (which node, what happened) otherwise; 130 on
+Ctrl-C (the bag is still closed properly).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from stvtol_bringup.experiments import EXPERIMENTS, run_experiment
+from stvtol_bringup.launch import ComposedGraph, ProcessGraph, RunOutcome, supervise
+from stvtol_bringup.runner_node import RunnerNode
+from stvtol_bringup.scenario import (
+    CONTROLLERS,
+    OBSERVERS,
+    RunPlan,
+    ScenarioError,
+    builtin_scenarios,
+    load_scenario,
+    plan_run,
+)
+from stvtol_common.domain import reserve_domain_id
+
+
+def prepare_run_directory(plan: RunPlan, run_dir: Path) -> dict[str, Path]:
+    """Create ``run_dir`` (replacing an earlier run of the same plan) and the params files."""
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+    return plan.write_parameter_files(run_dir / "params")
+
+
+def execute(
+    plan: RunPlan,
+    run_dir: Path,
+    composed: bool = False,
+    executor_kind: str = "single",
+    show_progress: bool = True,
+    start_timeout_s: float = 60.0,
+    run_timeout_s: float | None = None,
+) -> RunOutcome:
+    """Run one planned graph in a ROS context of its own; returns the outcome.
+
+    Uses ``ROS_DOMAIN_ID`` when set (tests, campaigns), else reserves a free domain.
+    """
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    reservation = None
+    if "ROS_DOMAIN_ID" not in os.environ:
+        reservation = reserve_domain_id()
+        os.environ["ROS_DOMAIN_ID"] = str(reservation.domain_id)
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    parameter_files = prepare_run_directory(plan, run_dir)
+    context = Context()
+    rclpy.init(context=context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        if executor_kind == "events":
+            from rclpy.experimental import EventsExecutor
+
+            executor = EventsExecutor(context=context)
+        else:
+            executor = SingleThreadedExecutor(context=context)
+        runner = RunnerNode(plan.parameters, plan.run_info(), plan.scenario.duration_s,
+                            show_progress=show_progress, context=context)
+        executor.add_node(runner)
+        if composed:
+            graph = ComposedGraph(plan, parameter_files, context)
+            original_start = graph.start
+
+            def start_and_add() -> None:
+                original_start()
+                for node in graph.nodes.values():
+                    executor.add_node(node)
+
+            graph.start = start_and_add  # type: ignore[method-assign]
+        else:
+            graph = ProcessGraph(plan, parameter_files, run_dir / "logs")
+        outcome = supervise(plan, graph, runner, executor, start_timeout_s, run_timeout_s)
+        executor.remove_node(runner)
+        runner.destroy_node()
+        executor.shutdown()
+    finally:
+        rclpy.shutdown(context=context)
+        if reservation is not None:
+            reservation.release()
+            del os.environ["ROS_DOMAIN_ID"]
+    return outcome
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="stvtol-sim", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    run = commands.add_parser("run", help="run one scenario")
+    run.add_argument("scenario", help="built-in scenario name or scenario YAML path")
+    run.add_argument("--controller", choices=sorted(CONTROLLERS))
+    run.add_argument("--observer", choices=OBSERVERS)
+    run.add_argument("--seed", type=int)
+    run.add_argument("--out", type=Path, help="run directory (default bags/<scenario>/<label>)")
+    run.add_argument("--composed", action="store_true",
+                     help="all nodes in this process on one executor (default: one process "
+                          "per node, as ros2 run)")
+    run.add_argument("--executor", choices=("single", "events"), default="single")
+    run.add_argument("--realtime", action="store_true", help="wall-clock timing (not lockstep)")
+    run.add_argument("--duration", type=float, help="override the scenario's duration [s]")
+    commands.add_parser("list", help="list the built-in scenarios and experiments")
+    experiment = commands.add_parser("experiment", help="run a built-in experiment and report")
+    experiment.add_argument("name", choices=sorted(EXPERIMENTS))
+    experiment.add_argument("--seeds", type=int, nargs="+", help="default: the scenario's")
+    experiment.add_argument("--root", type=Path, default=Path("bags"), help="bags root")
+    experiment.add_argument("--composed", action="store_true")
+    experiment.add_argument("--duration", type=float, help="override the duration [s]")
+    experiment.add_argument("--no-figures", action="store_true")
+    return parser
+
+
+def run_experiment_command(args: argparse.Namespace) -> int:
+    """``stvtol-sim experiment``: every configuration × seed, then the report."""
+    experiment = EXPERIMENTS[args.name]
+    runs, report = run_experiment(
+        experiment, args.root,
+        lambda plan, run_dir: execute(plan, run_dir, composed=args.composed),
+        args.seeds, args.duration, figures=not args.no_figures)
+    failed = [run for run in runs if not run.outcome.ok]
+    for run in failed:
+        print(f"error: {run.configuration.label} seed {run.plan.seed}: {run.outcome.reason}",
+              file=sys.stderr)
+    if report is not None:
+        print(report.summary())
+        print(f"report: {args.root / experiment.name / 'report' / 'report.md'}")
+    return 1 if failed or report is None else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point."""
+    args = _parser().parse_args(argv)
+    if args.command == "list":
+        for name, path in builtin_scenarios().items():
+            print(f"scenario   {name:20s} {load_scenario(path).description}")
+        for name, experiment in EXPERIMENTS.items():
+            labels = ", ".join(c.label for c in experiment.configurations)
+            print(f"experiment {name:20s} {labels} on {experiment.scenario}")
+        return 0
+    if args.command == "experiment":
+        try:
+            return run_experiment_command(args)
+        except ScenarioError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 1
+    try:
+        scenario = load_scenario(args.scenario)
+        if args.duration:
+            from dataclasses import replace
+
+            scenario = replace(scenario, duration_s=args.duration)
+        plan = plan_run(scenario, Path("bags"), args.controller, args.observer, args.seed,
+                        args.realtime)
+        run_dir = args.out or Path("bags") / scenario.name / plan.label
+        plan.parameters.get("recorder", {})["output"] = str(run_dir / "bag")
+    except ScenarioError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    print(f"stvtol-sim: {scenario.name} ({plan.controller}/{plan.observer}, seed {plan.seed}, "
+          f"{'composed' if args.composed else 'one process per node'}, "
+          f"{'real time' if args.realtime else 'lockstep'}) → {run_dir}")
+    outcome = execute(plan, run_dir, args.composed, args.executor)
+    stream = sys.stdout if outcome.ok else sys.stderr
+    print(f"{'done' if outcome.ok else 'error'}: {outcome.reason} "
+          f"(wall {outcome.wall_time_s:.1f} s, real-time factor {outcome.real_time_factor:.2f})",
+          file=stream)
+    return outcome.status
