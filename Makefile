@@ -26,7 +26,7 @@ test: setup
 	$(BIN)/python -m pytest
 
 demo: setup
-	$(BIN)/hover_demo
+	$(BIN)/stvtol-demo
 
 bench: setup
 	$(BIN)/python benchmarks/run_all.py

@@ -27,6 +27,7 @@ setup(
             "player = stvtol_bringup.player:main",
             "stvtol-bag = stvtol_bringup.bag_cli:main",
             "stvtol-sim = stvtol_bringup.sim_cli:main",
+            "stvtol-demo = stvtol_bringup.demo:main",
         ]
     },
 )

@@ -1,0 +1,103 @@
+"""``stvtol-demo``: the main job — the paper's two experiments through the real node graph.
+
+Runs ``paper_fawg_hover`` (SSMC vs PID, 90 s in the fan-array wind) and ``paper_observers``
+(the same ESMC fed by SCFO, LESOF and LESO under the lumped Dryden disturbance) with every node
+in its own process, exactly as ``ros2 run`` starts it, in lockstep; records a bag per run under
+``bags/``, writes the reports (Markdown, CSV tables, PNG figures) under ``bags/<experiment>/
+report/`` and prints the headline comparison next to the paper's numbers (DESIGN.md §10).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from stvtol_bringup.experiments import EXPERIMENTS, run_experiment
+from stvtol_bringup.sim_cli import execute
+
+#: DESIGN.md §10: the paper's figures.
+PAPER_FAWG = {"hover_total": -33.0, "hover_rmse": (0.65, 0.42), "hover_max": -27.0}
+PAPER_OBSERVERS = {"track_theta": -65.0, "track_Z": -88.0,
+                   "scfo_rmse": {"X": 0.4002, "u": 0.2562, "theta": 0.0325, "q": 0.0408,
+                                 "Z": 0.1119, "w": 0.1008}}
+
+
+def _group(report: object, label: str) -> dict[str, float]:
+    for group in report.groups:
+        if group.label == label:
+            return group.mean
+    return {}
+
+
+def _change(baseline: float, value: float) -> float:
+    return 100.0 * (value - baseline) / baseline if baseline else math.nan
+
+
+def headline(fawg: object | None, observers: object | None) -> str:
+    """The comparison table printed at the end of the demo."""
+    lines = ["", "Headline (this reproduction vs the paper, DESIGN.md §10)", ""]
+    if fawg is not None:
+        ssmc, pid = _group(fawg, "SSMC"), _group(fawg, "PID")
+        total = _change(pid["hover_total"], ssmc["hover_total"])
+        lines += [
+            "FAWG hover, SSMC vs PID            this run            paper",
+            f"  total error ∫e dt change     {total:+8.1f} %"
+            f"            {PAPER_FAWG['hover_total']:+.0f} %",
+            f"  hover RMSE PID → SSMC        {pid['hover_rmse']:.3f} → {ssmc['hover_rmse']:.3f} m"
+            f"      {PAPER_FAWG['hover_rmse'][0]:.2f} → {PAPER_FAWG['hover_rmse'][1]:.2f} m",
+            f"  maximum deviation change     {_change(pid['hover_max'], ssmc['hover_max']):+8.1f} %"
+            f"            {PAPER_FAWG['hover_max']:+.0f} %",
+            "",
+        ]
+    if observers is not None:
+        scfo, lesof, leso = (_group(observers, k) for k in ("SCFO", "LESOF", "LESO"))
+        lines += [
+            "Observers (same ESMC), tracking RMSE   SCFO      LESOF     LESO      paper SCFO",
+        ]
+        for key, name in (("X", "X"), ("u", "u"), ("theta", "θ"), ("q", "q"), ("Z", "Z"),
+                          ("w", "w")):
+            metric = f"track_{key}"
+            lines.append(f"  {name:5s} {scfo.get(metric, math.nan):10.4f}"
+                         f"{lesof.get(metric, math.nan):10.4f}{leso.get(metric, math.nan):10.4f}"
+                         f"    {PAPER_OBSERVERS['scfo_rmse'][key]:.4f}")
+        lines += [
+            f"  SCFO vs LESO: pitch RMSE {_change(leso['track_theta'], scfo['track_theta']):+.1f} %"
+            f" (paper {PAPER_OBSERVERS['track_theta']:+.0f} %), altitude RMSE "
+            f"{_change(leso['track_Z'], scfo['track_Z']):+.1f} % "
+            f"(paper {PAPER_OBSERVERS['track_Z']:+.0f} %)",
+            f"  estimation RMSE θ: SCFO {scfo['est_theta']:.5f}, LESOF {lesof['est_theta']:.5f},"
+            f" LESO {leso['est_theta']:.5f} rad",
+        ]
+    lines.append("Our vehicle parameters are not the paper's: compare orderings and sizes of the "
+                 "changes, not absolute values.")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point."""
+    parser = argparse.ArgumentParser(prog="stvtol-demo", description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1],
+                        help="seeds of every configuration (default: 1)")
+    parser.add_argument("--root", type=Path, default=Path("bags"))
+    parser.add_argument("--composed", action="store_true",
+                        help="all nodes in one process (faster; default: one process per node)")
+    args = parser.parse_args(argv)
+    started = time.monotonic()
+    reports = {}
+    failed = 0
+    for name in ("paper_fawg_hover", "paper_observers"):
+        runs, report = run_experiment(
+            EXPERIMENTS[name], args.root,
+            lambda plan, run_dir: execute(plan, run_dir, composed=args.composed), args.seeds)
+        failed += sum(not run.outcome.ok for run in runs)
+        reports[name] = report
+        if report is not None:
+            print(report.summary())
+            print(f"report: {args.root / name / 'report' / 'report.md'}")
+    print(headline(reports["paper_fawg_hover"], reports["paper_observers"]))
+    print(f"\nstvtol-demo finished in {time.monotonic() - started:.0f} s "
+          f"({failed} failed run(s))")
+    return 1 if failed or None in reports.values() else 0
