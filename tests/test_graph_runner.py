@@ -1,0 +1,113 @@
+"""The graph runner end to end over real DDS: determinism, modes, failures (issue 7)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+import yaml
+
+from graph_helpers import make_plan, payloads, run
+from stvtol_bringup.scenario import ScenarioError, load_scenario
+
+pytestmark = pytest.mark.ros
+
+
+def test_same_seed_gives_byte_identical_bags(tmp_path):
+    bags = []
+    for name in ("a", "b"):
+        plan = make_plan("paper_observers", tmp_path / name, duration_s=1.0, seed=4)
+        outcome = run(plan, tmp_path / name)
+        assert outcome.ok, outcome.reason
+        bags.append(payloads(tmp_path / name / "bag"))
+    first, second = bags
+    assert set(first) == set(second)
+    assert len(first["/stvtol/ground_truth/odom"]) == 200  # one per tick, none lost
+    for topic in first:
+        assert first[topic] == second[topic], f"{topic} differs between two runs of seed 4"
+
+
+def test_different_seed_changes_the_run(tmp_path):
+    results = []
+    for seed in (1, 2):
+        plan = make_plan("paper_observers", tmp_path / str(seed), duration_s=0.5, seed=seed)
+        assert run(plan, tmp_path / str(seed)).ok
+        results.append(payloads(tmp_path / str(seed) / "bag")["/wind/dryden/lumped"])
+    assert results[0] != results[1]
+
+
+def test_process_mode_equals_composed_mode(tmp_path):
+    plans = {}
+    for mode in ("composed", "process"):
+        plan = make_plan("paper_observers", tmp_path / mode, duration_s=1.0, seed=3)
+        outcome = run(plan, tmp_path / mode, composed=(mode == "composed"))
+        assert outcome.ok, outcome.reason
+        plans[mode] = payloads(tmp_path / mode / "bag")
+    for topic in ("/stvtol/ground_truth/odom", "/stvtol/actuators/command",
+                  "/stvtol/observer/state", "/stvtol/odom", "/wind/dryden/lumped"):
+        assert plans["composed"][topic] == plans["process"][topic], topic
+    # Every process wrote its parameters file and log.
+    assert (tmp_path / "process" / "logs" / "plant.log").is_file()
+    params = yaml.safe_load((tmp_path / "process" / "params" / "observer.yaml").read_text())
+    assert params["observer"]["ros__parameters"]["kind"] == "scfo"
+
+
+def test_killing_a_node_ends_the_run_with_its_name_and_a_readable_bag(tmp_path):
+    from stvtol_bringup import launch
+
+    plan = make_plan("paper_observers", tmp_path / "kill", duration_s=30.0)
+    graphs = []
+    original = launch.ProcessGraph.start
+
+    def start(self):
+        original(self)
+        graphs.append(self)
+
+    launch.ProcessGraph.start = start
+    try:
+        killer = threading.Thread(target=_kill_when_running, args=(graphs, "observer"))
+        killer.start()
+        outcome = run(plan, tmp_path / "kill", composed=False)
+        killer.join()
+    finally:
+        launch.ProcessGraph.start = original
+    assert outcome.status == 1
+    assert "node 'observer' exited with status -9" in outcome.reason
+    recorded = payloads(tmp_path / "kill" / "bag")  # complete MCAP: summary readable
+    assert len(recorded["/stvtol/ground_truth/odom"]) > 10
+    assert all(p.poll() is not None for p in graphs[0].processes.values())  # nothing left
+
+
+def _kill_when_running(graphs, name, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if graphs:
+            log = graphs[0].log_dir / "plant.log"
+            if log.exists() and "plant ready" in log.read_text():
+                time.sleep(2.0)
+                graphs[0].kill(name)
+                return
+        time.sleep(0.1)
+
+
+def test_a_node_that_cannot_start_is_named(tmp_path):
+    plan = make_plan("paper_observers", tmp_path / "bad", duration_s=1.0,
+                     observer={"omega_o": 5000.0})
+    outcome = run(plan, tmp_path / "bad")
+    assert outcome.status == 1 and "observer" in outcome.reason
+
+
+def test_bad_scenarios_are_refused_with_the_file_and_the_problem(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("nodes: {plant: {}, blender: {}}\n")
+    with pytest.raises(ScenarioError, match=r"unknown node\(s\) \['blender'\]"):
+        load_scenario(path)
+    path.write_text("duration_s: -1\nnodes: {plant: {}}\n")
+    with pytest.raises(ScenarioError, match="'duration_s' must be a positive number"):
+        load_scenario(path)
+    path.write_text("nodes: {dryden: {}}\n")
+    with pytest.raises(ScenarioError, match="includes 'plant'"):
+        load_scenario(path)
+    with pytest.raises(ScenarioError, match="built-in: .*paper_fawg_hover"):
+        load_scenario("no_such_scenario")
