@@ -21,9 +21,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_control.actuator_model import ActuatorModel
 from stvtol_control.allocation import ActuatorLimits, allocate
 from stvtol_control.esmc import ESMC, EsmcGains
-from stvtol_control.lateral import LateralGains, LateralPID, roll_yaw_errors
+from stvtol_control.lateral import (
+    LateralGains,
+    LateralPID,
+    hover_lateral_input_gains,
+    roll_yaw_errors,
+)
 from stvtol_control.model import ChannelModel, full_state
 from stvtol_control.pid import PIDCascade, PidGains
 from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
@@ -47,6 +53,8 @@ class ControllerConfig:
     limits: ActuatorLimits = field(default_factory=ActuatorLimits)
     position_prefilter_omega: float = 4.0  # [rad/s] for x and z
     pitch_prefilter_omega: float = 15.0  # [rad/s]
+    #: ESMC linearises about the modelled actuator state (True) or the last command (False).
+    actuator_model: bool = True
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
@@ -106,7 +114,9 @@ class FlightController:
         self.esmc = ESMC(model, config.esmc)
         self.pid = PIDCascade(config.pid_gains, self.trim_input, self.batch_shape)
         self.position_loop = HorizontalPositionLoop(config.position, trim.pitch, self.batch_shape)
-        self.lateral = LateralPID(config.lateral, self.batch_shape)
+        self.lateral = LateralPID(config.lateral,
+                                  hover_lateral_input_gains(model.params, trim.throttle),
+                                  self.batch_shape)
         zeros2 = np.zeros(self.batch_shape + (2,))
         self.position_filter = SecondOrderPrefilter(
             np.full(self.batch_shape + (2,), config.position_prefilter_omega), config.dt, zeros2)
@@ -114,17 +124,26 @@ class FlightController:
             np.full(self.batch_shape, config.pitch_prefilter_omega), config.dt,
             np.full(self.batch_shape, trim.pitch))
         self.previous_input = np.broadcast_to(self.trim_input, self.batch_shape + (2,)).copy()
+        params = model.params
+        self.actuators = ActuatorModel(
+            params.servo_time_constant if config.actuator_model else 0.0,
+            params.motor_time_constant if config.actuator_model else 0.0,
+            params.servo_max_rate if config.actuator_model else 1e9, config.dt,
+            self.previous_input)
         self.last_command = np.broadcast_to(
             np.array([trim.deflection, trim.deflection, trim.throttle, trim.throttle]),
             self.batch_shape + (4,)).copy()
 
     def reset(self, position: ArrayLike, pitch: ArrayLike,
-              command: ArrayLike | None = None) -> None:
-        """Start at rest: references at (x, z) and θ, integrators 0, u_p from ``command``."""
+              command: ArrayLike | None = None, tilt: ArrayLike = 0.0) -> None:
+        """Start at rest: references at (x, z) and θ, u_p from ``command``; the outer-loop
+        integrator holds ``tilt`` = θ₀ − θ [rad] (a wind trim), the others start at 0."""
         shape = self.batch_shape
         self.position_filter.reset(np.broadcast_to(np.asarray(position, float), shape + (2,)))
         self.pitch_filter.reset(np.broadcast_to(np.asarray(pitch, float), shape))
-        self.position_loop.reset(0.0)
+        gains = self.config.position
+        self.position_loop.reset(np.asarray(tilt, float) * gains.gravity / gains.k_i
+                                 if gains.k_i > 0 else 0.0)
         self.pid.reset(0.0)
         self.lateral.integral = np.zeros(shape + (2,))
         if command is not None:
@@ -132,6 +151,7 @@ class FlightController:
             c = self.last_command
             self.previous_input = np.stack([0.5 * (c[..., 0] + c[..., 1]),
                                             0.5 * (c[..., 2] + c[..., 3])], axis=-1)
+        self.actuators.reset(self.previous_input)
 
     def set_law(self, law: str, inputs: ControllerInputs | None = None) -> None:
         """Switch the inner law; to PID bumplessly (∫e chosen to continue the last command)."""
@@ -195,7 +215,7 @@ class FlightController:
                 raise ValueError("ESMC needs the observer estimate and disturbance")
             u_lon, sliding = self.esmc.control(inputs.estimate, inputs.disturbance, x1_ref,
                                                x2_ref, x2_ref_rate, self.previous_input,
-                                               horizontal)
+                                               horizontal, self.actuators.state)
         else:
             gain = self._pid_input_gain(inputs)
             u_lon = self.pid.control(measured_x1, measured_x2, x1_ref, x2_ref, gain, dt,
@@ -210,6 +230,7 @@ class FlightController:
         if self.law == "pid":
             self.pid.note_saturation(u_lon, allocation.longitudinal)
         self.previous_input = allocation.longitudinal
+        self.actuators.step(allocation.longitudinal)
         self.last_command = allocation.command
         reference = np.stack([pos_r[..., 0], pos_r[..., 1], vel_r[..., 0], vel_r[..., 1],
                               theta_r, q_r], axis=-1)

@@ -44,7 +44,7 @@ from stvtol_control.controller import (
     FlightController,
 )
 from stvtol_control.esmc import EsmcGains, SingularInputMatrixError
-from stvtol_control.lateral import LateralGains, hover_lateral_input_gains
+from stvtol_control.lateral import LateralGains
 from stvtol_control.messages import (
     estimate_from_state,
     joint_state,
@@ -115,7 +115,6 @@ class ControllerNode(Node):
         params = load_vehicle_parameters(cfg["vehicle_file"] or None)
         self.model = ChannelModel(params)
         trim = self.model.trim
-        b_roll, b_yaw = hover_lateral_input_gains(params, trim.throttle)
         self.core_config = ControllerConfig(
             law=cfg["law"], dt=self.tick_clock.period_s,
             esmc=EsmcGains((cfg["lambda_pitch"], cfg["lambda_altitude"]),
@@ -123,8 +122,7 @@ class ControllerNode(Node):
                            (cfg["boundary_pitch"], cfg["boundary_altitude"])),
             position=PositionLoopGains(cfg["k_x"], cfg["k_u"], cfg["k_i"],
                                        np.radians(cfg["tilt_limit_deg"]), params.gravity),
-            lateral=LateralGains(omega=cfg["lateral_omega"], roll_input_gain=b_roll,
-                                 yaw_input_gain=b_yaw),
+            lateral=LateralGains(omega=cfg["lateral_omega"]),
             limits=ActuatorLimits(params.servo_max_deflection, cfg["min_throttle"]),
             position_prefilter_omega=cfg["position_prefilter_omega"],
             pitch_prefilter_omega=cfg["pitch_prefilter_omega"])

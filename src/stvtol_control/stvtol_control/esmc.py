@@ -84,25 +84,30 @@ class ESMC:
 
     def control(self, estimate: ArrayLike, disturbance: ArrayLike, x1_ref: ArrayLike,
                 x2_ref: ArrayLike, x2_ref_rate: ArrayLike, previous_input: ArrayLike,
-                horizontal: ArrayLike | None = None) -> tuple[Array, Array]:
+                horizontal: ArrayLike | None = None,
+                actuator_state: ArrayLike | None = None) -> tuple[Array, Array]:
         """u = (δ, σ_T) before saturation and the sliding variable s, each (..., 2).
 
         ``estimate`` = (θ̂, ẑ, q̂, ŵ); references x₁ᵣ = (θ_r, z_r), x₂ᵣ = (q_r, w_r),
-        ẋ₂ᵣ = (q̇_r, ẇ_r); ``previous_input`` = u_p.
+        ẋ₂ᵣ = (q̇_r, ẇ_r); ``previous_input`` = u_p, the command the observer's d̂ refers to
+        (the acceleration now is a(x̂, u_p) + d̂); ``actuator_state`` = u_a, where the modelled
+        actuators are (default u_p): the Newton step is taken about u_a with B = B(x̂, u_a),
+        i.e. f = a(x̂, u_p) − B u_a in the DESIGN formula.
         """
         g = self.gains
         x = np.asarray(estimate, dtype=float)
         x1, x2 = x[..., 0:2], x[..., 2:4]
         u_p = self.model.interior_input(previous_input)
+        u_a = u_p if actuator_state is None else self.model.interior_input(actuator_state)
         state = full_state(x1, x2, horizontal)
         acceleration = self.model.accelerations(state, u_p)
-        b = self.model.input_matrix(state, u_p)
+        b = self.model.input_matrix(state, u_a)
         check_input_matrix(b, g.min_det, g.max_condition)
         lam = np.asarray(g.lam, float)
         e1 = x1 - np.asarray(x1_ref, float)
         e2 = x2 - np.asarray(x2_ref, float)
         s = lam * e1 + e2
-        f = acceleration - np.einsum("...ij,...j->...i", b, u_p)
+        f = acceleration - np.einsum("...ij,...j->...i", b, u_a)
         demand = (-f - lam * e2 + np.asarray(x2_ref_rate, float)
                   - np.asarray(g.switching, float) * np.tanh(s / np.asarray(g.boundary, float))
                   - np.asarray(disturbance, float))

@@ -33,20 +33,22 @@ def roll_yaw_errors(quaternion_xyzw: ArrayLike) -> Array:
 
 @dataclass(frozen=True)
 class LateralGains:
-    """Bandwidth ω [rad/s], damping ζ, integral gain k_i [1/s³], input gains b [1/s² per unit]."""
+    """Bandwidth ω [rad/s], damping ζ, integral gain k_i [1/s³], input gains b [1/s² per unit]
+    (None: the vehicle's hover values, :func:`hover_lateral_input_gains`)."""
 
     omega: float = 8.0
     damping: float = 0.9
     ki: float = 10.0
-    roll_input_gain: float = 1.0
-    yaw_input_gain: float = 1.0
+    roll_input_gain: float | None = None
+    yaw_input_gain: float | None = None
 
     def __post_init__(self) -> None:
         if not (self.omega > 0 and self.damping > 0 and self.ki >= 0):
             raise ValueError(f"lateral gains ω={self.omega}, ζ={self.damping}, k_i={self.ki} "
                              "must be positive (k_i ≥ 0)")
-        if not (self.roll_input_gain > 0 and self.yaw_input_gain > 0):
-            raise ValueError("lateral input gains must be > 0")
+        for gain in (self.roll_input_gain, self.yaw_input_gain):
+            if gain is not None and not gain > 0:
+                raise ValueError(f"lateral input gain {gain} must be > 0")
 
 
 def hover_lateral_input_gains(params: object, throttle: float,
@@ -62,8 +64,12 @@ def hover_lateral_input_gains(params: object, throttle: float,
 class LateralPID:
     """Batch roll/yaw hold to zero: (φ, ψ, p, r) → (δ_roll, Δσ_yaw)."""
 
-    def __init__(self, gains: LateralGains, batch_shape: tuple[int, ...] = ()) -> None:
+    def __init__(self, gains: LateralGains, input_gains: tuple[float, float],
+                 batch_shape: tuple[int, ...] = ()) -> None:
         self.gains = gains
+        self.input_gains = np.array([
+            gains.roll_input_gain if gains.roll_input_gain is not None else input_gains[0],
+            gains.yaw_input_gain if gains.yaw_input_gain is not None else input_gains[1]])
         self.integral: Array = np.zeros(batch_shape + (2,))
 
     def control(self, angles: ArrayLike, rates: ArrayLike, dt: float,
@@ -75,4 +81,4 @@ class LateralPID:
             self.integral = self.integral + angles * dt
         demand = (g.omega**2 * angles + 2.0 * g.damping * g.omega * np.asarray(rates, float)
                   + g.ki * self.integral)
-        return -demand / np.array([g.roll_input_gain, g.yaw_input_gain])
+        return -demand / self.input_gains

@@ -31,6 +31,7 @@ from stvtol_control.setpoints import Setpoint
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.simulator import PlantSimulator
+from stvtol_dynamics.trim import hover_trim
 from stvtol_wind.lumped import LumpedDryden, LumpedDrydenParameters
 
 Array = NDArray[np.float64]
@@ -72,6 +73,8 @@ class Scenario:
     #: Deterministic injected (d_u, d_w, d_q)(t) added to the lumped disturbance, or None.
     injected: Callable[[float], Array] | None = None
     model: str = "3dof"
+    #: Start trimmed for ``wind`` (pitch, actuators, outer-loop integrator), wind on from t = 0.
+    start_at_wind_trim: bool = False
     #: Initial (roll, yaw) perturbation [rad] for 6-DOF runs.
     initial_roll_yaw: tuple[float, float] = (0.0, 0.0)
 
@@ -90,6 +93,7 @@ class RunResult:
     reference: Array  # (x_r, z_r, u_r, w_r, θ_r, q_r)
     sliding: Array
     setpoint: Array
+    quaternion: Array  # body FRD → NED (x, y, z, w)
     diverged: str | None
 
 
@@ -103,13 +107,16 @@ def run(scenario: Scenario, params: VehicleParameters,
     trim = model.trim
     plant = PlantSimulator(plant_params or params, scenario.model, scenario.dt,
                            scenario.substeps, nominal_params=params)
-    start = trim.longitudinal_state()
+    start_trim = (hover_trim(plant_params or params, scenario.wind)
+                  if scenario.start_at_wind_trim else trim)
+    start = start_trim.longitudinal_state()
     if scenario.start_upright:
         start[L.LON_PITCH] = np.pi / 2
     sp0 = scenario.setpoint.at(0.0)
     start[L.LON_X], start[L.LON_Z] = sp0[0], sp0[2]
     plant.reset(np.broadcast_to(start, batch + (6,)),
-                np.broadcast_to(trim.actuator_state(params), batch + (4,)))
+                np.broadcast_to(start_trim.actuator_state(plant_params or params),
+                                batch + (4,)))
     if scenario.model == "6dof" and any(scenario.initial_roll_yaw):
         state = plant.state.copy()
         roll, yaw = scenario.initial_roll_yaw
@@ -124,7 +131,8 @@ def run(scenario: Scenario, params: VehicleParameters,
         observer.reset(np.broadcast_to([start[L.LON_PITCH], start[L.LON_Z]], batch + (2,)),
                        horizontal=np.broadcast_to([start[L.LON_X], 0.0], batch + (2,)))
     controller = FlightController(model, scenario.controller, batch)
-    controller.reset(np.broadcast_to([sp0[0], sp0[2]], batch + (2,)), start[L.LON_PITCH])
+    controller.reset(np.broadcast_to([sp0[0], sp0[2]], batch + (2,)), start[L.LON_PITCH],
+                     command=start_trim.command(), tilt=trim.pitch - start_trim.pitch)
     generators = [np.random.default_rng([int(s), 7]) for s in seeds.ravel()]
     lumped = LumpedDryden(scenario.lumped, seeds) if scenario.lumped is not None else None
     full_wind = np.broadcast_to(np.asarray(scenario.wind, float), batch + (3,))
@@ -133,10 +141,10 @@ def run(scenario: Scenario, params: VehicleParameters,
 
     out: dict[str, list[Array]] = {k: [] for k in ("truth", "disturbance", "command",
                                                    "unsaturated", "reference", "sliding",
-                                                   "setpoint")}
+                                                   "setpoint", "quaternion")}
     est: dict[str, list[Array]] = {k: [] for k in observers}
     dist_est: dict[str, list[Array]] = {k: [] for k in observers}
-    previous_command = np.broadcast_to(trim.command(), batch + (4,)).copy()
+    previous_command = np.broadcast_to(start_trim.command(), batch + (4,)).copy()
     diverged = None
     for k in range(n_ticks):
         t = k * scenario.dt
@@ -185,6 +193,7 @@ def run(scenario: Scenario, params: VehicleParameters,
         out["reference"].append(output.reference)
         out["sliding"].append(output.sliding)
         out["setpoint"].append(sp)
+        out["quaternion"].append(ground_truth.quaternion)
         plant.step(command, wind, d_lumped)
         if lumped is not None:
             lumped.step(scenario.dt)
