@@ -25,13 +25,13 @@ from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
-from stvtol_dynamics.parameters import VehicleParameters
 
 from stvtol_control.controller import ControllerConfig
 from stvtol_control.gains import ObserverStabilityError
 from stvtol_control.model import ChannelModel
 from stvtol_control.observers import ObserverConfig, make_observer
 from stvtol_control.simulation import MeasurementNoise, Scenario, estimation_rmse, run
+from stvtol_dynamics.parameters import VehicleParameters
 
 OMEGA = 20.0
 DURATION = 5.0

@@ -249,3 +249,34 @@ def test_setpoint_node_publishes_per_clock_tick(ros_context):
         assert received[0].header.frame_id == "map_ned"
     finally:
         destroy(executor, [node, probe])
+
+
+def test_config_files_start_the_nodes(ros_context):
+    import pathlib
+
+    import yaml
+
+    config = pathlib.Path(__file__).resolve().parents[1] / "config"
+    for name, cls in (("observer", ObserverNode), ("controller", ControllerNode),
+                      ("controller_pid", ControllerNode), ("setpoint", SetpointNode)):
+        document = yaml.safe_load((config / f"{name}.yaml").read_text())
+        values = next(iter(document.values()))["ros__parameters"]
+        values.pop("use_sim_time")
+        node = cls(context=ros_context, parameter_overrides=params(**values))
+        for key, value in values.items():
+            assert node.get_parameter(key).value == value or \
+                list(node.get_parameter(key).value) == value
+        node.destroy_node()
+    from stvtol_control.setpoints import load_waypoints
+
+    times, points, _ = load_waypoints(config / "waypoints_example.yaml")
+    assert times == (0.0, 5.0, 10.0, 15.0) and points[1] == (0.0, 0.0, -1.0)
+
+
+def test_entry_point_reports_a_bad_parameter(capsys):
+    from stvtol_control.observer_node import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["observer", "--ros-args", "-p", "omega_o:=900.0"])
+    assert exit_info.value.code == 1
+    assert "unstable" in capsys.readouterr().err
