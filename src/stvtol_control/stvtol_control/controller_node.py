@@ -245,6 +245,7 @@ class ControllerNode(Node):
                                 if s > tick * self.tick_clock.period_ns - 10**9}
         for old in [k for k in self.pending if k < self.next_tick]:
             del self.pending[old]
+            self.pending_since.pop(old, None)
 
     def _inputs(self, estimate: Any, disturbance: Any, gyro_q: float | None) -> ControllerInputs:
         m = self.latest

@@ -6,7 +6,7 @@ import pytest
 
 from stvtol_control.allocation import ActuatorLimits, allocate, longitudinal_of
 from stvtol_control.controller import ControllerConfig
-from stvtol_control.esmc import ESMC, EsmcGains, SingularInputMatrixError
+from stvtol_control.esmc import ESMC, EsmcGains, SingularInputMatrixError, check_input_matrix
 from stvtol_control.lateral import roll_yaw_errors
 from stvtol_control.model import full_state
 from stvtol_control.observers import ObserverConfig
@@ -38,15 +38,25 @@ def test_allocation_protects_the_longitudinal_channel_and_respects_limits():
     np.testing.assert_allclose(a.command[3], [0.05, -0.05, 0.48, 0.52])
 
 
-def test_esmc_refuses_a_singular_input_matrix(model):
-    esmc = ESMC(model, EsmcGains())
+def test_input_matrix_check_names_the_singular_row():
+    good = np.eye(2)
+    singular = np.array([[1.0, 2.0], [2.0, 4.0]])
+    ill = np.array([[1.0, 0.0], [0.0, 1e-8]])
+    check_input_matrix(np.stack([good, good]), 1e-6, 1e6)  # no error
+    with pytest.raises(SingularInputMatrixError, match=r"batch row \(1,\): det B = 0"):
+        check_input_matrix(np.stack([good, singular]), 1e-6, 1e6)
+    with pytest.raises(SingularInputMatrixError, match="cond B = 1e"):
+        check_input_matrix(ill, 1e-12, 1e6)
+
+
+def test_esmc_refuses_to_invert_b_at_a_singular_operating_point(model):
+    # Near-zero thrust: deflection has (almost) no effect, |det B| ≈ 0.06 ≪ a 1.0 floor.
+    esmc = ESMC(model, EsmcGains(min_det=1.0))
     x = np.array([model.trim.pitch, 0.0, 0.0, 0.0])
-    zero_thrust = np.array([0.0, 0.0])  # no thrust: deflection has no effect → det B = 0
-    esmc.model = model
-    with pytest.raises(SingularInputMatrixError, match="singular at batch row"):
-        esmc.gains = EsmcGains(min_det=1e3)  # B at hover has det ≈ −3.7e3·… : force the check
-        esmc.control(np.stack([x, x]), np.zeros((2, 2)), x[:2], x[2:], np.zeros(2),
-                     np.stack([model.reference_input, zero_thrust]))
+    with pytest.raises(SingularInputMatrixError, match="singular"):
+        esmc.control(x, np.zeros(2), x[:2], x[2:], np.zeros(2), np.array([0.0, 0.0]))
+    # At the hover trim the same check passes (|det B| ≈ 3.7e3).
+    esmc.control(x, np.zeros(2), x[:2], x[2:], np.zeros(2), model.reference_input)
 
 
 def test_esmc_cancels_the_nominal_dynamics(model):

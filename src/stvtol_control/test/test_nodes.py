@@ -280,3 +280,71 @@ def test_entry_point_reports_a_bad_parameter(capsys):
         main(["observer", "--ros-args", "-p", "omega_o:=900.0"])
     assert exit_info.value.code == 1
     assert "unstable" in capsys.readouterr().err
+
+
+class ObserverDriver(Node):
+    """Feeds the observer: imu every tick, odometry on even ticks (divisor 2), the command of
+    each tick after its estimate; tick 5's odometry is NaN and tick 7's command is NaN."""
+
+    def __init__(self, context):
+        super().__init__("observer_driver", context=context)
+        qos = lockstep_qos()
+        self.imu_pub = self.create_publisher(Imu, "/stvtol/imu", qos)
+        self.odom_pub = self.create_publisher(Odometry, "/stvtol/odom", qos)
+        self.command_pub = self.create_publisher(JointState, "/stvtol/actuators/command", qos)
+        self.tick = 0
+
+    def publish_tick(self):
+        stamp = CLOCK.stamp(self.tick)
+        if self.tick % 2 == 0 or self.tick == 5:
+            odom = Odometry()
+            odom.header.stamp = stamp
+            odom.header.frame_id, odom.child_frame_id = "map_ned", "base_link_frd"
+            pitch = np.radians(87.04) if self.tick != 5 else float("nan")
+            odom.pose.pose.orientation.y = np.sin(pitch / 2)
+            odom.pose.pose.orientation.w = np.cos(pitch / 2)
+            self.odom_pub.publish(odom)
+        imu = Imu()
+        imu.header.stamp = stamp
+        self.imu_pub.publish(imu)
+
+    def publish_command(self, tick):
+        value = float("nan") if tick == 7 else 0.0
+        command = JointState(name=["left_servo", "right_servo", "left_motor", "right_motor"],
+                             position=[value, 0.0, 0.6, 0.6])
+        command.header.stamp = CLOCK.stamp(tick)
+        self.command_pub.publish(command)
+
+
+def test_observer_divisor_bad_odometry_and_bad_command(ros_context):
+    observer = ObserverNode(context=ros_context, parameter_overrides=params(
+        odom_divisor=2, command_wait_timeout_s=0.05))
+    driver = ObserverDriver(ros_context)
+    recorder = Recorder(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    nodes = [observer, driver, recorder]
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and (observer.count_subscribers("/stvtol/imu") == 0
+                                               or driver.count_subscribers("/stvtol/odom") == 0):
+            executor.spin_once(timeout_sec=0.05)
+        n = 20
+        while time.monotonic() < deadline and len(recorder.states) < n:
+            if driver.tick == len(recorder.states) and driver.tick < n:
+                if driver.tick > 0:
+                    driver.publish_command(driver.tick - 1)
+                driver.publish_tick()
+                driver.tick += 1
+            executor.spin_once(timeout_sec=0.02)
+        assert ticks(recorder.states) == list(range(n))  # one estimate per imu tick
+        c = observer.counters
+        assert c["odom_rejected"] == 1 and c["command_rejected"] == 1
+        assert c["odom_corrections"] == n // 2 and c["predict_only"] == n // 2
+        assert c["command_missing"] == 1  # tick 8 waited 50 ms for the rejected command 7
+        for message in recorder.states:
+            assert np.isfinite(message.pose.pose.position.z)
+            assert np.isfinite(message.twist.twist.angular.y)
+    finally:
+        destroy(executor, nodes)
