@@ -100,8 +100,13 @@ class ESMC:
         u_p = self.model.interior_input(previous_input)
         u_a = u_p if actuator_state is None else self.model.interior_input(actuator_state)
         state = full_state(x1, x2, horizontal)
-        acceleration = self.model.accelerations(state, u_p)
-        b = self.model.input_matrix(state, u_a)
+        if actuator_state is None:
+            acceleration, b = self.model.accelerations_and_input_matrix(state, u_p)
+        else:
+            both = np.stack(np.broadcast_arrays(u_p, u_a), axis=-2)
+            accelerations, matrices = self.model.accelerations_and_input_matrix(
+                state[..., None, :], both)
+            acceleration, b = accelerations[..., 0, :], matrices[..., 1, :, :]
         check_input_matrix(b, g.min_det, g.max_condition)
         lam = np.asarray(g.lam, float)
         e1 = x1 - np.asarray(x1_ref, float)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stvtol_dynamics import layout as L
-from stvtol_dynamics.nominal import NominalLongitudinalModel
+from stvtol_dynamics.nominal import INPUT_STEPS, STATE_STEPS, NominalLongitudinalModel
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.trim import hover_trim
 
@@ -31,6 +31,9 @@ Array = NDArray[np.float64]
 
 #: Distance [rad, throttle] kept from the actuator limits when B is evaluated.
 INTERIOR_MARGIN = 1e-5
+
+#: State columns of J₁ (θ, z) and J₂ (q, w).
+JACOBIAN_COLUMNS = (L.LON_PITCH, L.LON_Z, L.LON_PITCH_RATE, L.LON_W)
 
 #: Channel indices inside x₁, x₂, a and d̂.
 PITCH, ALTITUDE = 0, 1
@@ -89,15 +92,33 @@ class ChannelModel:
         f = values[..., 1, :]
         return f, values[..., 0, :] - f
 
-    def split_and_jacobians(
-        self, state: ArrayLike, inputs: ArrayLike
-    ) -> tuple[Array, Array, Array, Array]:
-        """(f, b, J₁, J₂) with J₁ = ∂f/∂(θ, z), J₂ = ∂f/∂(q, w) at (x, u₀)."""
-        f, b = self.split(state, inputs)
-        shape = f.shape[:-1]
-        j1, j2 = self.nominal.state_jacobians(np.broadcast_to(state, shape + (6,)),
-                                              np.broadcast_to(self.reference_input, shape + (2,)))
-        return f, b, j1, j2
+    def f_and_jacobians(self, state: ArrayLike) -> tuple[Array, Array, Array]:
+        """(f, J₁, J₂) at (x, u₀): J₁ = ∂f/∂(θ, z), J₂ = ∂f/∂(q, w) by central differences
+        with the nominal model's steps, all nine evaluations in one batched model call."""
+        state = np.asarray(state, dtype=float)
+        rows = np.broadcast_to(state[..., None, :], state.shape[:-1] + (9, 6)).copy()
+        for k, column in enumerate(JACOBIAN_COLUMNS):
+            rows[..., 1 + 2 * k, column] += STATE_STEPS[column]
+            rows[..., 2 + 2 * k, column] -= STATE_STEPS[column]
+        values = self.accelerations(rows, self.reference_input)
+        steps = STATE_STEPS[list(JACOBIAN_COLUMNS)]
+        derivative = (values[..., 1::2, :] - values[..., 2::2, :]) / (2.0 * steps[:, None])
+        jacobian = np.swapaxes(derivative, -1, -2)  # (..., 2 outputs, 4 columns)
+        return values[..., 0, :], jacobian[..., 0:2], jacobian[..., 2:4]
+
+    def accelerations_and_input_matrix(self, state: ArrayLike,
+                                       inputs: ArrayLike) -> tuple[Array, Array]:
+        """(a(x, u), B(x, u)) in one batched model call (central differences in u)."""
+        state = np.asarray(state, dtype=float)
+        u = np.asarray(inputs, dtype=float)
+        shape = np.broadcast_shapes(state.shape[:-1], u.shape[:-1])
+        rows = np.broadcast_to(u[..., None, :], shape + (5, 2)).copy()
+        for k in range(2):
+            rows[..., 1 + 2 * k, k] += INPUT_STEPS[k]
+            rows[..., 2 + 2 * k, k] -= INPUT_STEPS[k]
+        values = self.accelerations(np.broadcast_to(state, shape + (6,))[..., None, :], rows)
+        derivative = (values[..., 1::2, :] - values[..., 2::2, :]) / (2.0 * INPUT_STEPS[:, None])
+        return values[..., 0, :], np.swapaxes(derivative, -1, -2)
 
     def interior_input(self, inputs: ArrayLike) -> Array:
         """u pulled 10⁻⁵ inside the actuator box: the nominal model clips its inputs, so a

@@ -159,11 +159,9 @@ class Observer:
         """Cache f(x̂) (and J₁, J₂ for the SCFO) at the current estimate."""
         state = self._state()
         if self.uses_jacobians:
-            f, _, j1, j2 = self.model.split_and_jacobians(state, self.model.reference_input)
-            self._j1, self._j2 = j1, j2
+            self._f, self._j1, self._j2 = self.model.f_and_jacobians(state)
         else:
-            f, _ = self.model.split(state, self.model.reference_input)
-        self._f = f
+            self._f = self.model.accelerations(state, self.model.reference_input)
 
     uses_jacobians = False
 
