@@ -13,7 +13,8 @@ Forces are written with products of velocity components (q̄ cos α = ½ρV·u_a
 divided by the airspeed and every term vanishes smoothly as V → 0; pitch damping
 q̄ S c̄ C_mq (c̄ q / 2V) is computed as ¼ρ V S c̄² C_mq q for the same reason.
 
-All functions broadcast over any leading batch shape.
+All functions take scalars (one run, evaluated with ``math``) or arrays broadcasting over any
+leading batch shape (:mod:`stvtol_dynamics.xp`).
 """
 
 from __future__ import annotations
@@ -22,27 +23,30 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stvtol_dynamics.parameters import VehicleParameters
+from stvtol_dynamics.xp import namespace
 
 Array = NDArray[np.float64]
 
 
 def stall_blend(alpha: Array, p: VehicleParameters) -> Array:
     """σ(α) ∈ [0, 1]: 0 for attached flow (|α| < α₀), 1 beyond stall."""
+    xp = namespace(alpha)
     half_rate, stall = 0.5 * p.stall_transition_rate, p.stall_angle
     # logistic s(x) = ½(1 + tanh(x/2)): never overflows, cheaper than two exponentials.
-    return 1.0 - 0.25 * (1.0 - np.tanh(half_rate * (alpha - stall))) * (
-        1.0 + np.tanh(half_rate * (alpha + stall))
+    return 1.0 - 0.25 * (1.0 - xp.tanh(half_rate * (alpha - stall))) * (
+        1.0 + xp.tanh(half_rate * (alpha + stall))
     )
 
 
 def aero_coefficients(alpha: Array, p: VehicleParameters) -> tuple[Array, Array, Array]:
     """(C_L, C_D, C_m) at angle of attack α [rad] ∈ [−π, π] (module docstring formulas)."""
+    xp = namespace(alpha)
     blend = stall_blend(alpha, p)
     attached = 1.0 - blend
-    sin_alpha = np.sin(alpha)
+    sin_alpha = xp.sin(alpha)
     sin_squared = sin_alpha * sin_alpha
     linear_lift = p.lift_coefficient_zero + p.lift_slope * alpha
-    lift = attached * linear_lift + blend * 2.0 * np.sign(alpha) * sin_squared * np.cos(alpha)
+    lift = attached * linear_lift + blend * 2.0 * xp.sign(alpha) * sin_squared * xp.cos(alpha)
     drag = (
         p.drag_coefficient_zero
         + attached * linear_lift * linear_lift / (np.pi * p.oswald_efficiency * p.aspect_ratio)
@@ -55,17 +59,17 @@ def aero_coefficients(alpha: Array, p: VehicleParameters) -> tuple[Array, Array,
 
 
 def wing_section_loads(
-    axial_air_speed: Array, normal_air_speed: Array, area: Array, p: VehicleParameters
+    axial_air_speed: Array, normal_air_speed: Array, area: float, p: VehicleParameters
 ) -> tuple[Array, Array, Array]:
     """Body-axis force (X, Z) [N] and static pitch moment M [N·m] of wing section(s).
 
     ``axial_air_speed`` u_a and ``normal_air_speed`` w_a are the body-x and body-z components
     of the vehicle's velocity relative to the air at the section [m/s]; α = atan2(w_a, u_a).
     X = ½ρA·V(−C_D u_a + C_L w_a), Z = ½ρA·V(−C_D w_a − C_L u_a), M = ½ρV²·A c̄ C_m(α).
-    ``area`` broadcasts against the speeds (one entry per section on the last axis).
     """
-    speed = np.hypot(axial_air_speed, normal_air_speed)
-    alpha = np.arctan2(normal_air_speed, axial_air_speed)
+    xp = namespace(axial_air_speed, normal_air_speed)
+    speed = xp.hypot(axial_air_speed, normal_air_speed)
+    alpha = xp.arctan2(normal_air_speed, axial_air_speed)
     lift, drag, moment = aero_coefficients(alpha, p)
     half_rho_area_speed = (0.5 * p.air_density) * area * speed
     force_x = half_rho_area_speed * (lift * normal_air_speed - drag * axial_air_speed)
@@ -86,37 +90,41 @@ def longitudinal_loads(
     The part of the wing behind propeller i (area D·c̄) sees the free stream plus that
     propeller's slipstream increment Δu_i = 2 v_i along body x (momentum theory, fully
     developed wake); the rest sees the free stream. Pitch damping uses the free stream only:
-    M_q = ¼ρ V S c̄² C_mq q. The three sections are evaluated in one vectorised call.
+    M_q = ¼ρ V S c̄² C_mq q.
     """
     slip_area = p.slipstream_area_per_unit
-    areas = np.array([p.wing_area - 2.0 * slip_area, slip_area, slip_area])
-    axial = np.stack(
-        [axial_air_speed, axial_air_speed + slipstream_left, axial_air_speed + slipstream_right],
-        axis=-1,
+    x_free, z_free, m_free = wing_section_loads(
+        axial_air_speed, normal_air_speed, p.wing_area - 2.0 * slip_area, p
     )
-    normal = np.asarray(normal_air_speed)[..., None]
-    force_x, force_z, moment = wing_section_loads(axial, normal, areas, p)
-    speed = np.hypot(axial_air_speed, normal_air_speed)
+    x_left, z_left, m_left = wing_section_loads(
+        axial_air_speed + slipstream_left, normal_air_speed, slip_area, p
+    )
+    x_right, z_right, m_right = wing_section_loads(
+        axial_air_speed + slipstream_right, normal_air_speed, slip_area, p
+    )
+    speed = namespace(axial_air_speed, normal_air_speed).hypot(axial_air_speed, normal_air_speed)
     damping = 0.25 * p.air_density * speed * p.wing_area * p.mean_chord**2 * p.pitch_damping
     return (
-        force_x.sum(axis=-1),
-        force_z.sum(axis=-1),
-        moment.sum(axis=-1) + damping * pitch_rate,
+        x_free + x_left + x_right,
+        z_free + z_left + z_right,
+        m_free + m_left + m_right + damping * pitch_rate,
     )
 
 
 def lateral_loads(
-    body_air_velocity: Array, roll_rate: Array, yaw_rate: Array, p: VehicleParameters
+    axial_air_speed: Array, side_air_speed: Array, normal_air_speed: Array, roll_rate: Array,
+    yaw_rate: Array, p: VehicleParameters,
 ) -> tuple[Array, Array, Array]:
     """Side force Y [N], roll moment L_a and yaw moment N_a [N·m] (6-DOF only).
 
     β = atan2(v, √(u²+w²)); Y = q̄ S C_Yβ β; L = q̄ S b C_lβ β + ¼ρ V S b² C_lp p;
     N = q̄ S b C_nβ β + ¼ρ V S b² C_nr r. All vanish when v = p = r = 0.
     """
-    u, v, w = body_air_velocity[..., 0], body_air_velocity[..., 1], body_air_velocity[..., 2]
+    xp = namespace(axial_air_speed, side_air_speed, normal_air_speed)
+    u, v, w = axial_air_speed, side_air_speed, normal_air_speed
     speed_squared = u * u + v * v + w * w
-    speed = np.sqrt(speed_squared)
-    sideslip = np.arctan2(v, np.hypot(u, w))
+    speed = xp.sqrt(speed_squared)
+    sideslip = xp.arctan2(v, xp.hypot(u, w))
     dynamic_pressure_area = 0.5 * p.air_density * speed_squared * p.wing_area
     damping = 0.25 * p.air_density * speed * p.wing_area * p.wing_span**2
     side_force = dynamic_pressure_area * p.side_force_slope * sideslip

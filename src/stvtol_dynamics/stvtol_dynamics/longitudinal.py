@@ -23,6 +23,7 @@ from stvtol_dynamics import layout as L
 from stvtol_dynamics.aerodynamics import longitudinal_loads
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.propulsion import motor_thrust_rate, servo_rate, slipstream_increment
+from stvtol_dynamics.xp import namespace
 
 Array = NDArray[np.float64]
 
@@ -40,8 +41,12 @@ def longitudinal_accelerations(
     wind_z: Array,
     p: VehicleParameters,
 ) -> tuple[Array, Array, Array]:
-    """(u̇, ẇ, q̇) [m/s², m/s², rad/s²] of the undisturbed 3-DOF equations (no d terms)."""
-    cos_pitch, sin_pitch = np.cos(pitch), np.sin(pitch)
+    """(u̇, ẇ, q̇) [m/s², m/s², rad/s²] of the undisturbed 3-DOF equations (no d terms).
+
+    Scalars (one run) or arrays (a batch), see :mod:`stvtol_dynamics.xp`.
+    """
+    xp = namespace(pitch, thrust_left, deflection_left)
+    cos_pitch, sin_pitch = xp.cos(pitch), xp.sin(pitch)
     air_x, air_z = velocity_x - wind_x, velocity_z - wind_z
     axial = cos_pitch * air_x - sin_pitch * air_z  # body u_b
     normal = sin_pitch * air_x + cos_pitch * air_z  # body w_b
@@ -53,17 +58,17 @@ def longitudinal_accelerations(
         slipstream_increment(thrust_right, axial, p),
         p,
     )
-    thrust_x = thrust_left * np.cos(pitch + deflection_left) + thrust_right * np.cos(
+    thrust_x = thrust_left * xp.cos(pitch + deflection_left) + thrust_right * xp.cos(
         pitch + deflection_right
     )
     thrust_z = -(
-        thrust_left * np.sin(pitch + deflection_left)
-        + thrust_right * np.sin(pitch + deflection_right)
+        thrust_left * xp.sin(pitch + deflection_left)
+        + thrust_right * xp.sin(pitch + deflection_right)
     )
     force_x = thrust_x + cos_pitch * aero_x + sin_pitch * aero_z
     force_z = thrust_z - sin_pitch * aero_x + cos_pitch * aero_z
     thrust_moment = p.thrust_arm * (
-        thrust_left * np.sin(deflection_left) + thrust_right * np.sin(deflection_right)
+        thrust_left * xp.sin(deflection_left) + thrust_right * xp.sin(deflection_right)
     )
     return (
         force_x / p.mass,
@@ -82,6 +87,8 @@ class LongitudinalModel:
 
     def derivative(self, state: Array, command: Array, wind: Array, lumped: Array) -> Array:
         """ẋ for state (..., 10), command (..., 4), wind NED (..., 3), lumped d (..., 3)."""
+        if state.ndim == 1 and np.ndim(command) == 1 and np.ndim(wind) == 1:
+            return self._single_derivative(state, command, wind, lumped)
         p = self.params
         actuators = state[..., L.LON_RIGID_SIZE :]
         u_dot, w_dot, q_dot = longitudinal_accelerations(
@@ -106,6 +113,22 @@ class LongitudinalModel:
         out[..., L.LON_PITCH_RATE] = q_dot + lumped[..., L.D_Q]
         out[..., L.LON_RIGID_SIZE :] = actuator_derivative(actuators, command, p)
         return out
+
+    def _single_derivative(self, state: Array, command: Array, wind: Array,
+                           lumped: Array) -> Array:
+        """The same equations for one run, on Python floats (see :mod:`stvtol_dynamics.xp`)."""
+        p = self.params
+        _, _, u, w, pitch, q, thrust_l, thrust_r, defl_l, defl_r = state.tolist()
+        servo_l, servo_r, throttle_l, throttle_r = command.tolist()
+        d_u, d_w, d_q = lumped.tolist()
+        u_dot, w_dot, q_dot = longitudinal_accelerations(
+            u, w, pitch, q, thrust_l, thrust_r, defl_l, defl_r, float(wind[0]), float(wind[2]), p
+        )
+        return np.array([
+            u, w, u_dot + d_u, w_dot + d_w, q, q_dot + d_q,
+            motor_thrust_rate(thrust_l, throttle_l, p), motor_thrust_rate(thrust_r, throttle_r, p),
+            servo_rate(defl_l, servo_l, p), servo_rate(defl_r, servo_r, p),
+        ])
 
     @staticmethod
     def normalize(state: Array) -> Array:

@@ -13,13 +13,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stvtol_dynamics.parameters import VehicleParameters
+from stvtol_dynamics.xp import namespace
 
 Array = NDArray[np.float64]
 
 
 def motor_thrust_rate(thrust: Array, throttle: Array, p: VehicleParameters) -> Array:
     """Ṫ [N/s] of the motor lag towards σ·T_max (σ clipped to [0, 1])."""
-    target = np.minimum(np.maximum(throttle, 0.0), 1.0) * p.max_thrust_per_unit
+    xp = namespace(throttle)
+    target = xp.minimum(xp.maximum(throttle, 0.0), 1.0) * p.max_thrust_per_unit
     return (target - thrust) / p.motor_time_constant
 
 
@@ -30,11 +32,12 @@ def propeller_torque(thrust: Array, p: VehicleParameters) -> Array:
 
 def slipstream_increment(thrust: Array, axial_inflow: Array, p: VehicleParameters) -> Array:
     """Fully developed slipstream speed increment 2vᵢ [m/s] behind one propeller."""
-    inflow = np.maximum(axial_inflow, 0.0)
+    xp = namespace(thrust, axial_inflow)
+    inflow = xp.maximum(axial_inflow, 0.0)
     if p.air_density == 0.0:  # vacuum: no air, no slipstream
-        return np.zeros_like(inflow * thrust)
-    loading = np.maximum(thrust, 0.0) / (2.0 * p.air_density * p.propeller_disk_area)
-    induced = -0.5 * inflow + np.sqrt(0.25 * inflow * inflow + loading)
+        return 0.0 * inflow * thrust
+    loading = xp.maximum(thrust, 0.0) / (2.0 * p.air_density * p.propeller_disk_area)
+    induced = -0.5 * inflow + xp.sqrt(0.25 * inflow * inflow + loading)
     return 2.0 * induced
 
 
@@ -43,7 +46,8 @@ def servo_rate(deflection: Array, command: Array, p: VehicleParameters) -> Array
 
     δ̇ = clip((clip(δ_cmd, ±δ_max) − δ)/τ_s, ±δ̇_max).
     """
+    xp = namespace(deflection, command)
     limit, rate_limit = p.servo_max_deflection, p.servo_max_rate
-    target = np.minimum(np.maximum(command, -limit), limit)
+    target = xp.minimum(xp.maximum(command, -limit), limit)
     rate = (target - deflection) / p.servo_time_constant
-    return np.minimum(np.maximum(rate, -rate_limit), rate_limit)
+    return xp.minimum(xp.maximum(rate, -rate_limit), rate_limit)

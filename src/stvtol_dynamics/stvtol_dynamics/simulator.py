@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.integrator import rk4_step
@@ -207,8 +206,9 @@ class PlantSimulator:
                     f" m ≥ ground {limits.ground_z} m)")
         if np.any(np.linalg.norm(truth.position, axis=-1) > limits.max_distance):
             return f"vehicle left the {limits.max_distance} m flight volume at t={self.time:.3f} s"
-        nose = Rotation.from_quat(truth.quaternion.reshape(-1, 4)).apply([1.0, 0.0, 0.0])
-        tilt = np.arccos(np.clip(-nose[:, 2], -1.0, 1.0))
+        x, y, z, w = (truth.quaternion[..., i] for i in range(4))
+        nose_up = -2.0 * (x * z - w * y)  # −(R e_x)_z: the nose's upward NED component
+        tilt = np.arccos(np.clip(nose_up, -1.0, 1.0))
         if np.any(tilt > limits.max_tilt_from_vertical):
             return (f"attitude runaway at t={self.time:.3f} s: nose {np.degrees(tilt.max()):.1f}° "
                     f"from vertical > {np.degrees(limits.max_tilt_from_vertical):.0f}°")

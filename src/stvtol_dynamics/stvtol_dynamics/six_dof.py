@@ -105,7 +105,7 @@ class SixDofModel:
             p,
         )
         side_force, roll_moment, yaw_moment = lateral_loads(
-            air_body, rates[..., 0], rates[..., 2], p
+            axial, air_body[..., 1], normal, rates[..., 0], rates[..., 2], p
         )
 
         # Thrust: forces, lever-arm moments and propeller reaction torques, in body axes.

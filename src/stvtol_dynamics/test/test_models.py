@@ -138,7 +138,7 @@ def test_aero_envelope_and_zero_airspeed(params):
     zero = np.float64(0.0)
     x, z, m = longitudinal_loads(zero, zero, np.float64(5.0), zero, zero, params)
     assert (x, z, m) == (0.0, 0.0, 0.0)  # damping vanishes (no 0/0) at V = 0
-    y, roll, yaw = lateral_loads(np.zeros(3), np.float64(3.0), np.float64(3.0), params)
+    y, roll, yaw = lateral_loads(zero, zero, zero, np.float64(3.0), np.float64(3.0), params)
     assert (y, roll, yaw) == (0.0, 0.0, 0.0)
 
 
