@@ -85,7 +85,7 @@ def main() -> None:
     if not args.quick:
         print("\n### Closed loop, sine tracking\n")
         print(closed_loop_table(params, seeds[:4]))
-        print("\n### Wind sweep (start at the wind trim)\n")
+        print("\n### Wind sweep (start at the wind trim; mocap-grade noise; 3 s)\n")
         print(wind_table(params))
 
 
