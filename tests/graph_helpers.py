@@ -7,14 +7,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from mcap.reader import make_reader
+from rosbags.typesys import Stores, get_typestore
 
 from stvtol_bringup.launch import RunOutcome
 from stvtol_bringup.scenario import RunPlan, load_scenario, plan_run
 from stvtol_bringup.sim_cli import execute
 
-#: Topics whose payloads carry wall-clock health figures (rates, latencies measured on the wall
-#: clock), so they legitimately differ between two runs of the same seed.
-WALL_CLOCK_TOPICS = frozenset()
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
 def make_plan(scenario: str, run_dir: Path, duration_s: float, seed: int = 1,
@@ -37,11 +36,21 @@ def run(plan: RunPlan, run_dir: Path, composed: bool = True, **kwargs: object) -
     return execute(plan, run_dir, composed=composed, show_progress=False, **kwargs)
 
 
-def payloads(bag: Path) -> dict[str, list[bytes]]:
-    """Every message payload of the bag's MCAP file, per topic, in log order."""
+def payloads(bag: Path, canonical: bool = False) -> dict[str, list[bytes]]:
+    """Every message payload of the bag's MCAP file, per topic, in log order.
+
+    ``canonical``: decode and re-encode each CDR payload (rosbags), which drops the trailing
+    alignment bytes that Fast DDS appends — or not — depending on the transport (a message that
+    crossed processes can carry up to 3 more zero bytes than the same message delivered inside
+    one process, with the encapsulation options left at 0).
+    """
     (mcap_file,) = sorted(bag.glob("*.mcap"))
     by_topic: dict[str, list[bytes]] = defaultdict(list)
     with mcap_file.open("rb") as stream:
-        for _schema, channel, message in make_reader(stream).iter_messages(log_time_order=True):
-            by_topic[channel.topic].append(message.data)
+        for schema, channel, message in make_reader(stream).iter_messages(log_time_order=True):
+            data = message.data
+            if canonical:
+                data = bytes(TYPESTORE.serialize_cdr(
+                    TYPESTORE.deserialize_cdr(data, schema.name), schema.name))
+            by_topic[channel.topic].append(data)
     return dict(by_topic)

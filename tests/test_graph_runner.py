@@ -43,10 +43,10 @@ def test_process_mode_equals_composed_mode(tmp_path):
         plan = make_plan("paper_observers", tmp_path / mode, duration_s=1.0, seed=3)
         outcome = run(plan, tmp_path / mode, composed=(mode == "composed"))
         assert outcome.ok, outcome.reason
-        plans[mode] = payloads(tmp_path / mode / "bag")
-    for topic in ("/stvtol/ground_truth/odom", "/stvtol/actuators/command",
-                  "/stvtol/observer/state", "/stvtol/odom", "/wind/dryden/lumped"):
-        assert plans["composed"][topic] == plans["process"][topic], topic
+        plans[mode] = payloads(tmp_path / mode / "bag", canonical=True)
+    assert set(plans["composed"]) == set(plans["process"])
+    for topic, messages in plans["composed"].items():
+        assert messages == plans["process"][topic], f"{topic} differs between the modes"
     # Every process wrote its parameters file and log.
     assert (tmp_path / "process" / "logs" / "plant.log").is_file()
     params = yaml.safe_load((tmp_path / "process" / "params" / "observer.yaml").read_text())

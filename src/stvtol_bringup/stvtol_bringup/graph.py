@@ -1,23 +1,46 @@
-"""The stvtol node graph: which nodes exist and where their executables and classes live.
+"""The stvtol node graph: which nodes exist, where their executables and classes live, and
+which topics each one subscribes to (so the runner can tell when the graph is connected).
 
 ROS-free: names and strings only.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 RUN_INFO = "/stvtol/run/info"
+GROUND_TRUTH = "/stvtol/ground_truth/odom"
+IMU = "/stvtol/imu"
+COMMAND = "/stvtol/actuators/command"
+
+Inputs = Callable[[Mapping[str, Any]], list[str]]
+
+
+def _plant_inputs(params: Mapping[str, Any]) -> list[str]:
+    winds = [*params.get("wind_velocity_topics", []), *params.get("wind_lumped_topics", [])]
+    return [COMMAND, *[topic for topic in winds if topic]]
+
+
+def _bridge_inputs(params: Mapping[str, Any]) -> list[str]:
+    topic = params.get("pose_topic") or f"/mocap/{params.get('body_name', 'stvtol')}/pose"
+    return [topic, "/clock"] if params.get("use_sim_time") else [topic]
+
+
+def _odom(params: Mapping[str, Any]) -> str:
+    return params.get("odom_topic", "/stvtol/odom")
 
 
 @dataclass(frozen=True)
 class NodeSpec:
-    """One node of the graph: ROS name, package, executable and class."""
+    """One node of the graph: ROS name, package, executable, class and input topics."""
 
     name: str
     package: str
     executable: str
     node_class: str  # "module:Class"
+    inputs: Inputs  # parameters → the topics the node subscribes to
     sim_time: bool = True  # use_sim_time (everything but the plant, which owns time)
 
 
@@ -25,20 +48,53 @@ class NodeSpec:
 NODES: dict[str, NodeSpec] = {
     spec.name: spec
     for spec in (
-        NodeSpec("recorder", "stvtol_bringup", "recorder", "stvtol_bringup.recorder:Recorder"),
+        # The recorder's inputs are checked separately (every recorded topic).
+        NodeSpec("recorder", "stvtol_bringup", "recorder", "stvtol_bringup.recorder:Recorder",
+                 lambda p: [RUN_INFO]),
         NodeSpec("setpoint", "stvtol_control", "setpoint",
-                 "stvtol_control.setpoint_node:SetpointNode"),
+                 "stvtol_control.setpoint_node:SetpointNode",
+                 lambda p: ["/clock"] if p.get("lockstep", True) else []),
         NodeSpec("controller", "stvtol_control", "controller",
-                 "stvtol_control.controller_node:ControllerNode"),
+                 "stvtol_control.controller_node:ControllerNode",
+                 lambda p: ["/stvtol/observer/state", "/stvtol/observer/disturbance", IMU,
+                            _odom(p), "/stvtol/setpoint"]),
         NodeSpec("observer", "stvtol_control", "observer",
-                 "stvtol_control.observer_node:ObserverNode"),
+                 "stvtol_control.observer_node:ObserverNode",
+                 lambda p: [IMU, _odom(p), COMMAND]),
         NodeSpec("bridge", "stvtol_mocap_bridge", "bridge",
-                 "stvtol_mocap_bridge.bridge_node:MocapBridgeNode"),
+                 "stvtol_mocap_bridge.bridge_node:MocapBridgeNode", _bridge_inputs),
         NodeSpec("mocap_emulator", "stvtol_mocap_bridge", "mocap_emulator",
-                 "stvtol_mocap_bridge.emulator_node:MocapEmulatorNode"),
-        NodeSpec("dryden", "stvtol_wind", "dryden", "stvtol_wind.dryden_node:DrydenNode"),
-        NodeSpec("fawg", "stvtol_wind", "fawg", "stvtol_wind.fawg_node:FawgNode"),
+                 "stvtol_mocap_bridge.emulator_node:MocapEmulatorNode", lambda p: [GROUND_TRUTH]),
+        NodeSpec("dryden", "stvtol_wind", "dryden", "stvtol_wind.dryden_node:DrydenNode",
+                 lambda p: [GROUND_TRUTH]),
+        NodeSpec("fawg", "stvtol_wind", "fawg", "stvtol_wind.fawg_node:FawgNode",
+                 lambda p: [GROUND_TRUTH]),
         NodeSpec("plant", "stvtol_dynamics", "plant", "stvtol_dynamics.plant_node:PlantNode",
-                 sim_time=False),
+                 _plant_inputs, sim_time=False),
     )
 }
+
+
+PLANT_OUTPUTS = ("/clock", GROUND_TRUTH, IMU, "/stvtol/ground_truth/disturbance")
+
+
+def expected_subscriptions(parameters: Mapping[str, Mapping[str, Any]]) -> set[tuple[str, str]]:
+    """Every (topic, node) subscription the planned nodes make, from their parameters (a node
+    with ``use_sim_time`` also subscribes to ``/clock``; the recorder to every plant output)."""
+    pairs = {(topic, name) for name, params in parameters.items()
+             for topic in NODES[name].inputs(params)}
+    pairs |= {("/clock", name) for name, params in parameters.items()
+              if params.get("use_sim_time")}
+    if "recorder" in parameters:
+        pairs |= {(topic, "recorder") for topic in PLANT_OUTPUTS}
+    return pairs
+
+
+def plant_reader_counts(parameters: Mapping[str, Mapping[str, Any]],
+                        extra_clock_readers: int = 1) -> dict[str, int]:
+    """How many matched readers each plant output must have before tick 0 (the plant checks
+    its own publishers' matches, which — unlike the graph view — proves delivery)."""
+    pairs = expected_subscriptions(parameters)
+    counts = {topic: sum(1 for t, _ in pairs if t == topic) for topic in PLANT_OUTPUTS}
+    counts["/clock"] += extra_clock_readers  # the runner's progress bar
+    return {topic: count for topic, count in counts.items() if count}

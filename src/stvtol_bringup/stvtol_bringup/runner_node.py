@@ -1,8 +1,9 @@
 """The graph runner's own ROS node: the start gate, ``/stvtol/run/info`` and progress.
 
 The start gate holds the run until the whole graph is connected — every node of the plan is
-on the graph, the recorder subscribes to every recorded topic that has a publisher, and the set
-of (topic, subscriber) pairs has been stable for ``settle_s`` — then publishes the run info
+on the graph with every subscription its parameters imply (:func:`expected_subscriptions`), the
+recorder subscribes to every recorded topic that has a publisher, and the set of (topic,
+subscriber) pairs has been stable for ``settle_s`` — then publishes the run info
 (transient local). The plant, started with ``wait_for_run_info``, emits tick 0 only then, so
 no node misses a tick. Progress (sim time from ``/clock``, real-time factor) is drawn with tqdm.
 """
@@ -10,7 +11,8 @@ no node misses a tick. Progress (sim time from ``/clock``, real-time factor) is 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Mapping
+from typing import Any
 
 import yaml
 from rclpy.node import Node
@@ -20,7 +22,7 @@ from std_msgs.msg import String
 from tqdm import tqdm
 
 from stvtol_bringup.contract import DEFAULT_PREFIXES, wanted
-from stvtol_bringup.graph import RUN_INFO
+from stvtol_bringup.graph import RUN_INFO, expected_subscriptions
 from stvtol_common.qos import latched_qos
 from stvtol_common.timing import stamp_to_seconds
 
@@ -28,10 +30,12 @@ from stvtol_common.timing import stamp_to_seconds
 class RunnerNode(Node):
     """Gate, run info and progress bar for one run."""
 
-    def __init__(self, node_names: Iterable[str], run_info: dict, duration_s: float,
-                 show_progress: bool = True, settle_s: float = 0.5, **kwargs: object) -> None:
+    def __init__(self, parameters: Mapping[str, Mapping[str, Any]], run_info: dict,
+                 duration_s: float, show_progress: bool = True, settle_s: float = 0.5,
+                 **kwargs: object) -> None:
         super().__init__("stvtol_sim", **kwargs)
-        self.expected_nodes = set(node_names)
+        self.expected_nodes = set(parameters)
+        self.expected_pairs = expected_subscriptions(parameters)
         self.run_info_text = yaml.safe_dump(run_info, sort_keys=True)
         self.settle_s = settle_s
         self.duration_s = duration_s
@@ -63,6 +67,8 @@ class RunnerNode(Node):
             publishers = {info.node_name for info in self.get_publishers_info_by_topic(topic)}
             if recorded and publishers - {"recorder"} and "recorder" not in subscribers:
                 missing.append(f"recorder not yet subscribed to {topic}")
+        missing += [f"'{node}' not yet subscribed to {topic}"
+                    for topic, node in sorted(self.expected_pairs - pairs)]
         frozen = frozenset(pairs)
         if frozen != self._last_pairs:
             self._last_pairs = frozen

@@ -27,7 +27,7 @@ from typing import Any
 
 import yaml
 
-from stvtol_bringup.graph import NODES
+from stvtol_bringup.graph import NODES, plant_reader_counts
 from stvtol_common.resources import package_file
 
 CONTROLLERS = {"ssmc": "esmc", "pid": "pid"}
@@ -78,7 +78,13 @@ class RunPlan:
         return f"{self.controller}_{self.observer}_seed{self.seed}"
 
     def run_info(self) -> dict[str, Any]:
-        """What goes into ``/stvtol/run/info`` (and so into the bag)."""
+        """What goes into ``/stvtol/run/info`` (and so into the bag).
+
+        Everything that determines the run, nothing that depends on where it is stored (the
+        recorder's output path is left out), so two runs of one plan record identical bags.
+        """
+        parameters = {name: dict(values) for name, values in self.parameters.items()}
+        parameters.get("recorder", {}).pop("output", None)
         return {
             "label": self.display_label or f"{self.controller}/{self.observer}",
             "scenario": self.scenario.name,
@@ -90,7 +96,7 @@ class RunPlan:
             "duration_s": self.scenario.duration_s,
             "control_rate_hz": self.scenario.control_rate_hz,
             "code_version": code_version(),
-            "parameters": self.parameters,
+            "parameters": parameters,
         }
 
     def write_parameter_files(self, directory: Path) -> dict[str, Path]:
@@ -236,4 +242,6 @@ def plan_run(
         if name == "recorder":
             parameters["output"] = str(plan.output)
         plan.parameters[name] = parameters
+    plan.parameters["plant"]["wait_for_subscribers"] = [
+        f"{topic}:{count}" for topic, count in plant_reader_counts(plan.parameters).items()]
     return plan

@@ -234,8 +234,12 @@ class PlantNode(Node):
         if self.lockstep:
             missing += [f"{topic} (no publisher)" for topic, sub in self.input_subs.items()
                         if sub.get_publisher_count() == 0]
+        own = {publisher.topic_name: publisher for publisher in (
+            self.clock_pub, self.odom_pub, self.imu_pub, self.disturbance_pub, self.status_pub)}
         for topic, count in self.subscriber_requirements.items():
-            have = self.count_subscribers(topic)
+            # Own outputs: matched readers (delivery is then guaranteed); others: the graph.
+            have = (own[topic].get_subscription_count() if topic in own
+                    else self.count_subscribers(topic))
             if have < count:
                 missing.append(f"{topic} ({have}/{count} subscribers)")
         if self.config["wait_for_run_info"] and self.run_info is None:
