@@ -32,7 +32,9 @@ def closed_loop_table(params: object, seeds: tuple[int, ...]) -> str:
     for name, law, kind in (("SSMC (SCFO+ESMC)", "esmc", "scfo"), ("LESO+ESMC", "esmc", "leso"),
                             ("LESOF+ESMC", "esmc", "lesof"), ("PID", "pid", "scfo")):
         scenario = Scenario(seeds=seeds, duration=12.0, controller=ControllerConfig(law=law),
-                            observers={"o": (kind, ObserverConfig(omega=OMEGA))}, driver="o",
+                            observers={"o": (kind, ObserverConfig(omega=OMEGA,
+                                                              actuator_model=True))},
+                        driver="o",
                             setpoint=setpoint, noise=scaled_noise(0.1))
         r = run(scenario, params, params.scaled(mass=MASS_FACTOR))
         if r.diverged:
@@ -59,7 +61,8 @@ def wind_table(params: object) -> str:
         for law in ("esmc", "pid"):
             scenario = Scenario(seeds=(0, 1), duration=3.0, controller=ControllerConfig(law=law),
                                 wind=(-speed, 0.0, 0.0), start_at_wind_trim=True,
-                                observers={"scfo": ("scfo", ObserverConfig(omega=OMEGA))})
+                                observers={"scfo": ("scfo", ObserverConfig(
+                                    omega=OMEGA, actuator_model=True))})
             r = run(scenario, params, params.scaled(mass=MASS_FACTOR))
             outcome = "held" if r.diverged is None else r.diverged.split(":")[0]
             tr = r.truth
@@ -82,10 +85,14 @@ def main() -> None:
         scfo, leso = scores["scfo"], scores["leso"]
         wins = {k: int(np.sum(scfo[k] < leso[k])) for k in ("d_q", "d_w", "q", "w")}
         print(f"SCFO < LESO per seed: {wins} of {len(seeds)}")
+    scores, refused = run_comparison(params, seeds, 0.1, sweep=False, actuator_model=True)
+    print("\n### Observer estimation RMSE, noise 0.1× mocap, actuator-aware observers\n")
+    print(format_table(scores, seeds, refused))
     if not args.quick:
-        print("\n### Closed loop, sine tracking\n")
+        print("\n### Closed loop, sine tracking (actuator-aware observers)\n")
         print(closed_loop_table(params, seeds[:4]))
-        print("\n### Wind sweep (start at the wind trim; mocap-grade noise; 3 s)\n")
+        print("\n### Wind sweep (start at the wind trim; mocap-grade noise; 3 s; "
+              "actuator-aware SCFO)\n")
         print(wind_table(params))
 
 

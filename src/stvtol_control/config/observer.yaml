@@ -8,6 +8,7 @@ observer:
     fal_delta_altitude: 0.01  # [m] LESOF δ_f = 10× mocap position noise std
     use_jacobians: true
     use_rate_state: true
+    actuator_model: true    # nominal actuator lag in the model (ESMC in wind needs it)
     control_rate_hz: 200.0
     vehicle_file: ""
     lockstep: true

@@ -52,12 +52,13 @@ def scaled_noise(scale: float) -> MeasurementNoise:
                             n.gyro * scale)
 
 
-def protocol_observers(model: ChannelModel, dt: float,
-                       sweep: bool = True) -> tuple[dict[str, tuple[str, ObserverConfig]],
-                                                    dict[str, str]]:
+def protocol_observers(model: ChannelModel, dt: float, sweep: bool = True,
+                       actuator_model: bool = False
+                       ) -> tuple[dict[str, tuple[str, ObserverConfig]], dict[str, str]]:
     """The observers of the protocol (+ LESOF δ sweep and SCFO ablations) and the ones refused
-    by the stability check (name → reason)."""
-    base = ObserverConfig(omega=OMEGA, dt=dt, fal_delta=FAL_DELTA)
+    by the stability check (name → reason). ``actuator_model`` switches the (reported, not
+    asserted) actuator-aware variant on for all of them alike."""
+    base = ObserverConfig(omega=OMEGA, dt=dt, fal_delta=FAL_DELTA, actuator_model=actuator_model)
     observers: dict[str, tuple[str, ObserverConfig]] = {
         "scfo": ("scfo", base), "leso": ("leso", base), "lesof": ("lesof", base)}
     if sweep:
@@ -79,12 +80,12 @@ def protocol_observers(model: ChannelModel, dt: float,
 
 
 def run_comparison(params: VehicleParameters, seeds: tuple[int, ...], noise_scale: float,
-                   sweep: bool = True) -> tuple[dict[str, dict[str, NDArray[np.float64]]],
-                                                dict[str, str]]:
+                   sweep: bool = True, actuator_model: bool = False
+                   ) -> tuple[dict[str, dict[str, NDArray[np.float64]]], dict[str, str]]:
     """Per observer, per score: RMSE per seed. Also the refused observers."""
     model = ChannelModel(params)
     dt = 0.005
-    observers, refused = protocol_observers(model, dt, sweep)
+    observers, refused = protocol_observers(model, dt, sweep, actuator_model)
     scenario = Scenario(seeds=tuple(seeds), duration=DURATION, dt=dt,
                         controller=ControllerConfig(law="pid"), observers=observers,
                         driver="", noise=scaled_noise(noise_scale))

@@ -82,6 +82,8 @@ PARAMETERS = (
               0.1, 500.0, read_only=True),
     ParamSpec("lateral_omega", 8.0, "Roll/yaw hold bandwidth [rad/s] (6-DOF).", 0.1, 100.0,
               read_only=True),
+    ParamSpec("actuator_model", True, "ESMC: linearise about the modelled actuator state (pair "
+              "with the observer's actuator_model).", read_only=True),
     ParamSpec("min_throttle", 0.05, "Idle throttle: the allocation never commands less.", 0.0,
               0.5, read_only=True),
     ParamSpec("initial_setpoint", [0.0, 0.0, 0.0], "Target (NED m) until a setpoint arrives.",
@@ -125,7 +127,8 @@ class ControllerNode(Node):
             lateral=LateralGains(omega=cfg["lateral_omega"]),
             limits=ActuatorLimits(params.servo_max_deflection, cfg["min_throttle"]),
             position_prefilter_omega=cfg["position_prefilter_omega"],
-            pitch_prefilter_omega=cfg["pitch_prefilter_omega"])
+            pitch_prefilter_omega=cfg["pitch_prefilter_omega"],
+            actuator_model=cfg["actuator_model"])
         self.core = FlightController(self.model, self.core_config)
         self.setpoint = np.array(cfg["initial_setpoint"], dtype=float)
         self.core.reset(self.setpoint[[0, 2]], trim.pitch)

@@ -55,6 +55,8 @@ PARAMETERS = (
     ParamSpec("fal_delta_altitude", 0.01, "LESOF δ_f of the z channel [m].", 1e-5, 10.0),
     ParamSpec("use_jacobians", True, "SCFO: embed J₁, J₂ (ablation switch)."),
     ParamSpec("use_rate_state", True, "SCFO: use the rate state x̂₄ (ablation switch)."),
+    ParamSpec("actuator_model", True, "Feed the model the nominal servo/motor lag state instead "
+              "of the raw command (needed by the ESMC in wind; false = plain DESIGN §7)."),
     ParamSpec("control_rate_hz", 200.0, "Tick rate [Hz] (Δt of the observer).", 1.0, 2000.0,
               read_only=True),
     ParamSpec("vehicle_file", "", "Vehicle YAML of the nominal model; empty = default.",
@@ -123,7 +125,8 @@ class ObserverNode(Node):
                               fal_delta=(float(cfg["fal_delta_pitch"]),
                                          float(cfg["fal_delta_altitude"])),
                               use_jacobians=bool(cfg["use_jacobians"]),
-                              use_rate_state=bool(cfg["use_rate_state"]))
+                              use_rate_state=bool(cfg["use_rate_state"]),
+                              actuator_model=bool(cfg["actuator_model"]))
 
     def _build(self, cfg: Mapping[str, Any]) -> Observer:
         return make_observer(cfg["kind"], self.model, self._observer_config(cfg))
@@ -141,6 +144,7 @@ class ObserverNode(Node):
         old = self.observer
         self.observer = self._build(self.config)
         self.observer.load_state(old.z, old.horizontal)
+        self.observer.actuators.reset(old.actuators.state)
         self.get_logger().info(f"observer now {self.observer.kind} ω_o="
                                f"{self.config['omega_o']:g} rad/s (estimate taken over)")
 

@@ -10,6 +10,12 @@ Common interface: ``update(y, u, dt, horizontal=None) -> (x̂, d̂)`` with
 * x̂ = (θ̂, ẑ, q̂, ŵ) and d̂ = (d̂_q, d̂_w) = x̂₃ − f(x̂₁, x̂₂) at the update instant.
 
 Model split (see :mod:`stvtol_control.model`): f(x) = a(x, u₀), b(x, u) = a(x, u) − a(x, u₀).
+
+Actuator model (``ObserverConfig.actuator_model``, an extension of DESIGN.md §7, off in the
+plain observers): the command is passed through the nominal servo/motor lag model
+(:mod:`stvtol_control.actuator_model`) and b uses the mean modelled actuator state over the
+period, so x̂₃ tracks only the disturbance the model does not know; the published d̂ adds the
+modelled lag term a(x̂, u_a) − a(x̂, u_cmd) back, to stay in the ground truth's convention.
 One update at tick k (period Δt, forward Euler, then correction with the newest y_k):
 
     predict   x̄₁ = x̂₁ + Δt x̂₂
@@ -30,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_control.actuator_model import ActuatorModel
 from stvtol_control.gains import (
     ObserverStabilityError,
     check_discrete_stability,
@@ -63,6 +70,9 @@ class ObserverConfig:
     use_jacobians: bool = True
     use_rate_state: bool = True
     pole_ratios: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    #: Feed the model the modelled actuator state instead of the raw command (see
+    #: :class:`Observer`); False is the plain DESIGN.md §7 observer.
+    actuator_model: bool = False
 
 
 class Observer:
@@ -83,6 +93,12 @@ class Observer:
                 f"{self.kind}: gains must have shape (2, {self.order}), got {self.gains.shape}")
         self._checked_dt: float | None = None
         self.spectral_radius = self.check(config.dt)
+        p = model.params
+        self.actuators = ActuatorModel(p.servo_time_constant, p.motor_time_constant,
+                                       p.servo_max_rate, config.dt,
+                                       np.broadcast_to(model.reference_input,
+                                                       self.batch_shape + (2,)))
+        self._lag_term: Array = np.zeros(self.batch_shape + (2,))
         self.z: Array = np.zeros(self.batch_shape + (self.order, 2))
         self.horizontal: Array = np.zeros(self.batch_shape + (2,))
         self._f: Array = np.zeros(self.batch_shape + (2,))
@@ -124,6 +140,9 @@ class Observer:
         self._refresh_model_terms()
         self.z[..., 2, :] = self._f if total is None else np.broadcast_to(
             np.asarray(total, dtype=float), shape)
+        if hasattr(self, "actuators"):
+            self.actuators.reset(np.broadcast_to(self.model.reference_input, shape))
+            self._lag_term = np.zeros(shape)
 
     def load_state(self, z: ArrayLike, horizontal: ArrayLike | None = None) -> None:
         """Take over an estimate (z rows beyond this observer's order are dropped/zeroed)."""
@@ -144,7 +163,14 @@ class Observer:
 
     @property
     def disturbance(self) -> Array:
-        """d̂ = x̂₃ − f(x̂) = (d̂_q, d̂_w), shape (..., 2)."""
+        """d̂ = (d̂_q, d̂_w), shape (..., 2), in the ground truth's convention (relative to the
+        last command): x̂₃ − f(x̂), plus with the actuator model the modelled lag term
+        a(x̂, u_a) − a(x̂, u_cmd)."""
+        return self.z[..., 2, :] - self._f + self._lag_term
+
+    @property
+    def external_disturbance(self) -> Array:
+        """x̂₃ − f(x̂): the disturbance relative to the modelled actuator state."""
         return self.z[..., 2, :] - self._f
 
     @property
@@ -183,7 +209,14 @@ class Observer:
             self.horizontal = np.broadcast_to(np.asarray(horizontal, float),
                                               self.batch_shape + (2,)).copy()
         y = np.asarray(y, dtype=float)
-        _, b = self.model.split(self._state(), np.asarray(u, dtype=float))
+        command = np.asarray(u, dtype=float)
+        if self.config.actuator_model:
+            start = self.actuators.state
+            end = self.actuators.step(command)
+            effective = 0.5 * (start + end)  # mean actuator state over the period
+        else:
+            effective = command
+        _, b = self.model.split(self._state(), effective)
         z = self.z
         rate = np.empty_like(z)
         rate[..., 0, :] = z[..., 1, :]
@@ -198,6 +231,10 @@ class Observer:
         self.z = predicted + dt * self.innovation(error)
         self.last_error = error
         self._refresh_model_terms()
+        if self.config.actuator_model:
+            both = np.stack(np.broadcast_arrays(self.actuators.state, command), axis=-2)
+            values = self.model.accelerations(self._state()[..., None, :], both)
+            self._lag_term = values[..., 0, :] - values[..., 1, :]
         return self.estimate, self.disturbance
 
 

@@ -133,9 +133,10 @@ SEEDS = (21, 22)
 
 
 def fly(params, law, setpoint, duration, **kwargs):
+    # The recommended pairing: actuator-aware observer + ESMC linearised about u_a.
     scenario = Scenario(seeds=SEEDS, duration=duration, controller=ControllerConfig(law=law),
-                        observers={"scfo": ("scfo", ObserverConfig())}, setpoint=setpoint,
-                        **kwargs)
+                        observers={"scfo": ("scfo", ObserverConfig(actuator_model=True))},
+                        setpoint=setpoint, **kwargs)
     return run(scenario, params, params.scaled(mass=1.1))  # 10 % heavier than the model
 
 
@@ -219,3 +220,14 @@ def test_six_dof_roll_and_yaw_are_held(params):
     angles = roll_yaw_errors(r.quaternion[:, 0])
     assert np.all(np.abs(angles[0]) > 0.09)  # started at (0.1, −0.1) rad
     assert np.all(np.abs(angles[-1]) < 0.02)  # held near zero after 2 s, under turbulence
+
+
+@pytest.mark.parametrize("wind", [3.5, 6.0])
+def test_ssmc_holds_position_in_a_belly_wind(params, wind):
+    # Started at the wind trim (3.5 m/s: θ ≈ 56°, in the stall band of the trim curve; 6 m/s:
+    # θ ≈ 42°), mocap-grade noise, turbulence, mass ×1.1, 3 s.
+    r = fly(params, "esmc", Setpoint(), 3.0, wind=(-wind, 0.0, 0.0), start_at_wind_trim=True)
+    assert r.diverged is None
+    assert np.abs(r.truth[..., 0]).max() < 1.0 and np.abs(r.truth[..., 1]).max() < 0.2
+    late = r.time >= 1.5
+    assert np.all(np.degrees(r.truth[late, :, 4].std(axis=0)) < 3.0)  # no pitch oscillation

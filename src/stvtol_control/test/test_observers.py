@@ -95,7 +95,8 @@ def known_plant_run(params):
         return out
 
     scenario = Scenario(seeds=(0, 1, 2), duration=3.0, controller=ControllerConfig(law="pid"),
-                        observers={k: (k, ObserverConfig()) for k in ("scfo", "leso", "lesof")},
+                        observers={**{k: (k, ObserverConfig()) for k in ("scfo", "leso", "lesof")},
+                                   "scfo+a": ("scfo", ObserverConfig(actuator_model=True))},
                         lumped=None, injected=injected, noise=MeasurementNoise(0, 0, 0, 0))
     result = run(scenario, params)
     assert result.diverged is None
@@ -108,7 +109,7 @@ def worst_error(result, name):
     return np.abs(result.disturbance_estimates[name][last] - result.disturbance[last]).max(0)
 
 
-@pytest.mark.parametrize("name", ["scfo", "leso", "lesof"])
+@pytest.mark.parametrize("name", ["scfo", "leso", "lesof", "scfo+a"])
 def test_every_observer_converges_on_step_ramp_and_sine(known_plant_run, name):
     error = worst_error(known_plant_run, name)
     # Stated bounds (ω_o = 20 rad/s, last second of 3 s): step within 0.05 rad/s² / 0.01 m/s²;
