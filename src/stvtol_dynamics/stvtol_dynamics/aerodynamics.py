@@ -83,26 +83,32 @@ def longitudinal_loads(
     pitch_rate: Array,
     slipstream_left: Array,
     slipstream_right: Array,
+    deflection_left: Array,
+    deflection_right: Array,
     p: VehicleParameters,
 ) -> tuple[Array, Array, Array]:
     """Body-axis aerodynamic X, Z [N] and pitch moment M_a [N·m] of the whole wing.
 
     The part of the wing behind propeller i (area D·c̄) sees the free stream plus that
-    propeller's slipstream increment Δu_i = 2 v_i along body x (momentum theory, fully
-    developed wake); the rest sees the free stream. Pitch damping uses the free stream only:
-    M_q = ¼ρ V S c̄² C_mq q.
+    propeller's slipstream increment Δu_i = 2 v_i (momentum theory, fully developed wake),
+    which leaves the tilted propeller along its thrust axis (cos δ_i, −sin δ_i): the section's
+    air-relative velocity is (u_a + Δu_i cos δ_i, w_a − Δu_i sin δ_i). The rest of the wing
+    sees the free stream. Pitch damping uses the free stream only: M_q = ¼ρ V S c̄² C_mq q.
     """
+    xp = namespace(axial_air_speed, normal_air_speed, deflection_left)
     slip_area = p.slipstream_area_per_unit
     x_free, z_free, m_free = wing_section_loads(
         axial_air_speed, normal_air_speed, p.wing_area - 2.0 * slip_area, p
     )
     x_left, z_left, m_left = wing_section_loads(
-        axial_air_speed + slipstream_left, normal_air_speed, slip_area, p
+        axial_air_speed + slipstream_left * xp.cos(deflection_left),
+        normal_air_speed - slipstream_left * xp.sin(deflection_left), slip_area, p,
     )
     x_right, z_right, m_right = wing_section_loads(
-        axial_air_speed + slipstream_right, normal_air_speed, slip_area, p
+        axial_air_speed + slipstream_right * xp.cos(deflection_right),
+        normal_air_speed - slipstream_right * xp.sin(deflection_right), slip_area, p,
     )
-    speed = namespace(axial_air_speed, normal_air_speed).hypot(axial_air_speed, normal_air_speed)
+    speed = xp.hypot(axial_air_speed, normal_air_speed)
     damping = 0.25 * p.air_density * speed * p.wing_area * p.mean_chord**2 * p.pitch_damping
     return (
         x_free + x_left + x_right,

@@ -56,6 +56,8 @@ def longitudinal_accelerations(
         pitch_rate,
         slipstream_increment(thrust_left, axial, p),
         slipstream_increment(thrust_right, axial, p),
+        deflection_left,
+        deflection_right,
         p,
     )
     thrust_x = thrust_left * xp.cos(pitch + deflection_left) + thrust_right * xp.cos(

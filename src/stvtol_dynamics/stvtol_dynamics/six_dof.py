@@ -102,6 +102,8 @@ class SixDofModel:
             rates[..., 1],
             slipstream_increment(thrust_l, axial, p),
             slipstream_increment(thrust_r, axial, p),
+            defl_l,
+            defl_r,
             p,
         )
         side_force, roll_moment, yaw_moment = lateral_loads(

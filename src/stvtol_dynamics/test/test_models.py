@@ -96,7 +96,9 @@ def test_six_dof_trajectory_equals_three_dof_for_symmetric_inputs(params, still_
         for sim in sims.values():
             sim.step(command, wind, lumped)
     three, six = (sims[m].ground_truth() for m in ("3dof", "6dof"))
-    np.testing.assert_allclose(six.longitudinal, three.longitudinal, atol=1e-9)
+    difference = six.longitudinal - three.longitudinal
+    difference[L.LON_PITCH] = np.angle(np.exp(1j * difference[L.LON_PITCH]))  # θ mod 2π
+    np.testing.assert_allclose(difference, 0.0, atol=1e-9)
     assert np.max(np.abs(three.longitudinal[:4])) > 0.1  # it really moved
     assert abs(three.longitudinal[L.LON_PITCH] - still_air_trim.pitch) > 0.05
 
@@ -136,7 +138,7 @@ def test_aero_envelope_and_zero_airspeed(params):
     assert abs(lift[at_90]) < 1e-2
     assert np.max(np.abs(np.diff(lift))) < 0.05  # blended: no jump at stall
     zero = np.float64(0.0)
-    x, z, m = longitudinal_loads(zero, zero, np.float64(5.0), zero, zero, params)
+    x, z, m = longitudinal_loads(zero, zero, np.float64(5.0), zero, zero, zero, zero, params)
     assert (x, z, m) == (0.0, 0.0, 0.0)  # damping vanishes (no 0/0) at V = 0
     y, roll, yaw = lateral_loads(zero, zero, zero, np.float64(3.0), np.float64(3.0), params)
     assert (y, roll, yaw) == (0.0, 0.0, 0.0)
@@ -144,8 +146,9 @@ def test_aero_envelope_and_zero_airspeed(params):
 
 def test_pitch_damping_opposes_pitch_rate(params):
     speed = np.float64(8.0)
-    _, _, m_pos = longitudinal_loads(speed, np.float64(0.0), np.float64(1.0), 0.0, 0.0, params)
-    _, _, m_neg = longitudinal_loads(speed, np.float64(0.0), np.float64(-1.0), 0.0, 0.0, params)
+    zero = np.float64(0.0)
+    _, _, m_pos = longitudinal_loads(speed, zero, np.float64(1.0), zero, zero, zero, zero, params)
+    _, _, m_neg = longitudinal_loads(speed, zero, np.float64(-1.0), zero, zero, zero, zero, params)
     expected = 0.25 * 1.225 * 8.0 * 0.085 * 0.16**2 * -1.5 * 2.0
     assert m_pos - m_neg == pytest.approx(expected, rel=1e-9)
 
