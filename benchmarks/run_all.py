@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""``make bench``: the workspace's speed figures, measured side by side in one run.
+
+Prints (not a test — nothing is asserted):
+
+1. the core closed loop (plant + SCFO + ESMC, no ROS) per tick [µs] and its real-time factor,
+   single run and a batch of 100 (per run);
+2. the node graph in lockstep at 200 Hz: composed in one process on a SingleThreadedExecutor
+   and on an EventsExecutor, and one process per node — real-time factors;
+3. mocap-to-command latency p50/p99 [ms] in real-time mode (from the recorder's receive times:
+   each mocap pose to the first actuator command after it);
+4. recorder throughput under a burst (``src/stvtol_bringup/benchmarks/recorder_burst.py``);
+5. the per-package micro-benchmarks (control, mocap).
+
+    .venv/bin/python benchmarks/run_all.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def core_closed_loop(batch: int, seconds: float) -> tuple[float, float]:
+    """(µs per tick per run, real-time factor of the whole batch) of the core loop."""
+    from stvtol_control.simulation import Scenario, run
+    from stvtol_dynamics.parameters import load_vehicle_parameters
+
+    params = load_vehicle_parameters()
+    scenario = Scenario(seeds=tuple(range(batch)), duration=seconds)
+    run(replace(scenario, duration=0.05), params)  # warm-up
+    started = time.perf_counter()
+    run(scenario, params)
+    wall = time.perf_counter() - started
+    ticks = seconds / scenario.dt
+    return wall / ticks / batch * 1e6, seconds / wall
+
+
+def graph_rtf(mode: str, seconds: float, realtime: bool = False) -> tuple[float, Path]:
+    """Real-time factor of paper_observers through the graph; returns it and the bag."""
+    from dataclasses import replace as dc_replace
+
+    from stvtol_bringup.scenario import load_scenario, plan_run
+    from stvtol_bringup.sim_cli import execute
+
+    scenario = dc_replace(load_scenario("paper_observers"), duration_s=seconds)
+    run_dir = Path(tempfile.mkdtemp(prefix=f"stvtol-bench-{mode}-"))
+    plan = plan_run(scenario, run_dir, realtime=realtime, output=run_dir / "bag")
+    plan.parameters["recorder"]["output"] = str(plan.output)
+    outcome = execute(plan, run_dir, composed=mode != "process",
+                      executor_kind="events" if mode == "events" else "single",
+                      show_progress=False)
+    if not outcome.ok:
+        print(f"    ({mode}: {outcome.reason})")
+    return outcome.real_time_factor, run_dir / "bag"
+
+
+def mocap_to_command_latency(bag: Path) -> tuple[float, float, int]:
+    """p50, p99 [ms] and count, from the bag's receive (log) times."""
+    from mcap.reader import make_reader
+
+    poses, commands = [], []
+    (mcap_file,) = bag.glob("*.mcap")
+    with mcap_file.open("rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages(
+                topics=["/mocap/stvtol/pose", "/stvtol/actuators/command"]):
+            (poses if channel.topic.startswith("/mocap") else commands).append(message.log_time)
+    poses_ns, commands_ns = np.array(sorted(poses)), np.array(sorted(commands))
+    index = np.searchsorted(commands_ns, poses_ns)
+    valid = index < commands_ns.size
+    latency = (commands_ns[index[valid]] - poses_ns[valid]) / 1e6
+    if latency.size == 0:
+        return float("nan"), float("nan"), 0
+    return float(np.percentile(latency, 50)), float(np.percentile(latency, 99)), latency.size
+
+
+def script(path: str, *args: str) -> str:
+    """Run a package benchmark script, returning its output."""
+    result = subprocess.run([sys.executable, str(ROOT / path), *args], capture_output=True,
+                            text=True, timeout=900)
+    return (result.stdout + result.stderr).strip()
+
+
+def main() -> int:
+    """Run every benchmark and print the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs")
+    args = parser.parse_args()
+    seconds = 2.0 if args.quick else 5.0
+
+    print("1. core closed loop (PlantSimulator + SCFO + ESMC, no ROS), 200 Hz, 1 kHz RK4")
+    single_us, single_rtf = core_closed_loop(1, seconds)
+    batch_us, batch_rtf = core_closed_loop(100, seconds / 5)
+    print(f"   single run:   {single_us:8.0f} µs/tick   real-time factor {single_rtf:6.2f}")
+    print(f"   batch of 100: {batch_us:8.1f} µs/tick/run   ({single_us / batch_us:.0f}× cheaper per"
+          f" run; batch real-time factor {batch_rtf:.2f})")
+
+    print(f"2. node graph, paper_observers, lockstep 200 Hz, {seconds:g} s of sim time")
+    rtf = {}
+    for mode, name in (("single", "composed, SingleThreadedExecutor"),
+                       ("events", "composed, EventsExecutor"),
+                       ("process", "one process per node")):
+        rtf[mode], _ = graph_rtf(mode, seconds)
+        print(f"   {name:36s} real-time factor {rtf[mode]:5.2f}")
+    print(f"   EventsExecutor / SingleThreadedExecutor: {rtf['events'] / rtf['single']:.2f}×")
+
+    print("3. real-time mode (one process per node): mocap pose → actuator command latency")
+    _, bag = graph_rtf("process", seconds / 2, realtime=True)
+    p50, p99, count = mocap_to_command_latency(bag)
+    print(f"   p50 {p50:.2f} ms, p99 {p99:.2f} ms over {count} mocap samples")
+
+    print("4. recorder burst")
+    print("   " + script("src/stvtol_bringup/benchmarks/recorder_burst.py", "--messages",
+                         "20000" if args.quick else "50000").replace("\n", "\n   "))
+    print("5. package micro-benchmarks")
+    print("   " + script("src/stvtol_control/benchmarks/bench_control.py").replace("\n", "\n   "))
+    print("   " + script("src/stvtol_mocap_bridge/benchmarks/bench_mocap.py").replace("\n",
+                                                                                      "\n   "))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
