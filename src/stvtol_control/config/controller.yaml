@@ -16,6 +16,7 @@ controller:
     position_prefilter_omega: 4.0
     pitch_prefilter_omega: 15.0
     lateral_omega: 8.0
+    decoupling: diagonal    # ESMC inverts diag(B); full = DESIGN's B⁻¹
     actuator_model: true
     min_throttle: 0.05
     initial_setpoint: [0.0, 0.0, 0.0]

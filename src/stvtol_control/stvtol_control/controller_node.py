@@ -82,6 +82,8 @@ PARAMETERS = (
               0.1, 500.0, read_only=True),
     ParamSpec("lateral_omega", 8.0, "Roll/yaw hold bandwidth [rad/s] (6-DOF).", 0.1, 100.0,
               read_only=True),
+    ParamSpec("decoupling", "diagonal", "ESMC inverts diag(B) (default) or the full B.",
+              choices=("diagonal", "full"), read_only=True),
     ParamSpec("actuator_model", True, "ESMC: linearise about the modelled actuator state (pair "
               "with the observer's actuator_model).", read_only=True),
     ParamSpec("min_throttle", 0.05, "Idle throttle: the allocation never commands less.", 0.0,
@@ -121,7 +123,8 @@ class ControllerNode(Node):
             law=cfg["law"], dt=self.tick_clock.period_s,
             esmc=EsmcGains((cfg["lambda_pitch"], cfg["lambda_altitude"]),
                            (cfg["switching_pitch"], cfg["switching_altitude"]),
-                           (cfg["boundary_pitch"], cfg["boundary_altitude"])),
+                           (cfg["boundary_pitch"], cfg["boundary_altitude"]),
+                           decoupling=cfg["decoupling"]),
             position=PositionLoopGains(cfg["k_x"], cfg["k_u"], cfg["k_i"],
                                        np.radians(cfg["tilt_limit_deg"]), params.gravity),
             lateral=LateralGains(omega=cfg["lateral_omega"]),

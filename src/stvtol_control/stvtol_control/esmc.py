@@ -5,6 +5,9 @@ With e₁ = x₁ − x₁ᵣ, e₂ = x₂ − x₂ᵣ and the sliding variable s
     u_eq = B⁻¹(−f(x̂) − λ∘e₂ + ẋ₂ᵣ),  u_sw = −B⁻¹ K∘tanh(s/ε),  u_d = −B⁻¹ d̂,
     u = u_eq + u_sw + u_d  (then actuator saturation).
 
+``EsmcGains.decoupling`` chooses the matrix that is inverted: the full B (DESIGN) or, by
+default, its diagonal (see the field's comment).
+
 The nominal acceleration is nonlinear in u, so f and B come from the split about the previous
 command u_p where the vehicle is (:mod:`stvtol_control.model`): f = a(x̂, u_p) − B u_p,
 B = ∂a/∂u(x̂, u_p); u is then one Newton step on a(x̂, u) + d̂ = ẋ₂ᵣ − λ∘e₂ − K∘tanh(s/ε),
@@ -40,6 +43,12 @@ class EsmcGains:
     boundary: tuple[float, float] = (0.4, 0.2)
     min_det: float = 1e-6
     max_condition: float = 1e6
+    #: "full": invert B (DESIGN.md §8); "diagonal": invert diag(B) — each channel uses its own
+    #: input (δ for θ, σ_T for z) and the cross terms are left to the observer and the next
+    #: tick's Newton step. Default "diagonal": the still-air model's cross term ∂q̇/∂σ_T
+    #: (slipstream on the wing) is wrong in a belly wind, and inverting it destabilises the
+    #: 5–6 m/s hover (README, "Decisions").
+    decoupling: str = "diagonal"
 
     def __post_init__(self) -> None:
         for name in ("lam", "switching", "boundary"):
@@ -52,6 +61,8 @@ class EsmcGains:
             raise ValueError(f"ESMC switching gain {list(self.switching)} must be ≥ 0")
         if np.any(np.asarray(self.boundary) <= 0.0):
             raise ValueError(f"ESMC boundary layer {list(self.boundary)} must be > 0")
+        if self.decoupling not in ("full", "diagonal"):
+            raise ValueError(f"ESMC decoupling '{self.decoupling}' is not full or diagonal")
 
     @property
     def reaching_rate(self) -> NDArray[np.float64]:
@@ -107,6 +118,8 @@ class ESMC:
             accelerations, matrices = self.model.accelerations_and_input_matrix(
                 state[..., None, :], both)
             acceleration, b = accelerations[..., 0, :], matrices[..., 1, :, :]
+        if g.decoupling == "diagonal":
+            b = b * np.eye(2)
         check_input_matrix(b, g.min_det, g.max_condition)
         lam = np.asarray(g.lam, float)
         e1 = x1 - np.asarray(x1_ref, float)

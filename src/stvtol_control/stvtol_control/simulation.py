@@ -73,7 +73,8 @@ class Scenario:
     #: Deterministic injected (d_u, d_w, d_q)(t) added to the lumped disturbance, or None.
     injected: Callable[[float], Array] | None = None
     model: str = "3dof"
-    #: Start trimmed for ``wind`` (pitch, actuators, outer-loop integrator), wind on from t = 0.
+    #: Start trimmed for ``wind`` (pitch, actuators, outer-loop integrator, and the observers
+    #: converged: x̂₃ = f + d of the trim, actuator model at the trim), wind on from t = 0.
     start_at_wind_trim: bool = False
     #: Initial (roll, yaw) perturbation [rad] for 6-DOF runs.
     initial_roll_yaw: tuple[float, float] = (0.0, 0.0)
@@ -127,15 +128,21 @@ def run(scenario: Scenario, params: VehicleParameters,
     observers: dict[str, Observer] = {
         name: make_observer(kind, model, cfg, batch) for name, (kind, cfg) in
         scenario.observers.items()}
+    full_wind = np.broadcast_to(np.asarray(scenario.wind, float), batch + (3,))
+    start_command = np.broadcast_to(start_trim.command(), batch + (4,))
     for observer in observers.values():
         observer.reset(np.broadcast_to([start[L.LON_PITCH], start[L.LON_Z]], batch + (2,)),
                        horizontal=np.broadcast_to([start[L.LON_X], 0.0], batch + (2,)))
+        if scenario.start_at_wind_trim:
+            # Converged start: x̂₃ = f + d of the trimmed vehicle, actuator model at the trim.
+            d = plant.true_disturbance(start_command, full_wind, np.zeros(batch + (3,)))
+            observer.z[..., 2, :] += np.stack([d[..., L.D_Q], d[..., L.D_W]], axis=-1)
+            observer.actuators.reset(longitudinal_of(start_command))
     controller = FlightController(model, scenario.controller, batch)
     controller.reset(np.broadcast_to([sp0[0], sp0[2]], batch + (2,)), start[L.LON_PITCH],
                      command=start_trim.command(), tilt=trim.pitch - start_trim.pitch)
     generators = [np.random.default_rng([int(s), 7]) for s in seeds.ravel()]
     lumped = LumpedDryden(scenario.lumped, seeds) if scenario.lumped is not None else None
-    full_wind = np.broadcast_to(np.asarray(scenario.wind, float), batch + (3,))
     noise = scenario.noise
     scales = np.array([noise.pitch, noise.position, noise.position, noise.velocity, noise.gyro])
 

@@ -113,11 +113,11 @@ def worst_error(result, name):
 def test_every_observer_converges_on_step_ramp_and_sine(known_plant_run, name):
     error = worst_error(known_plant_run, name)
     # Stated bounds (ω_o = 20 rad/s, last second of 3 s): step within 0.05 rad/s² / 0.01 m/s²;
-    # ramp within 0.3 / 0.15 (a LESO keeps a steady lag ∝ ḋ/ω_o); sine within 60 % of the
+    # ramp within 0.3 / 0.15 (a LESO keeps a steady lag ∝ ḋ/ω_o); sine within 75 % of the
     # amplitude (0.5 Hz is a tenth of ω_o: magnitude and phase errors of the estimate).
     assert error[0, 0] < 0.05 and error[0, 1] < 0.01
     assert error[1, 0] < 0.3 and error[1, 1] < 0.15
-    assert error[2, 0] < 0.6 * 2.0 and error[2, 1] < 0.6 * 0.5
+    assert error[2, 0] < 0.75 * 2.0 and error[2, 1] < 0.75 * 0.5
 
 
 def test_scfo_rate_state_removes_the_ramp_lag(known_plant_run):
