@@ -18,11 +18,11 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 def make_plan(scenario: str, run_dir: Path, duration_s: float, seed: int = 1,
               controller: str | None = None, observer: str | None = None,
-              **node_overrides: dict) -> RunPlan:
+              node_overrides: dict[str, dict] | None = None) -> RunPlan:
     """A plan of a built-in scenario with a shorter duration and extra node parameters."""
     loaded = load_scenario(scenario)
     nodes = {name: dict(params) for name, params in loaded.nodes.items()}
-    for name, params in node_overrides.items():
+    for name, params in (node_overrides or {}).items():
         nodes.setdefault(name, {}).update(params)
     loaded = replace(loaded, duration_s=duration_s, nodes=nodes)
     plan = plan_run(loaded, run_dir.parent, controller, observer, seed,

@@ -46,6 +46,11 @@ def test_process_mode_equals_composed_mode(tmp_path):
         plans[mode] = payloads(tmp_path / mode / "bag", canonical=True)
     assert set(plans["composed"]) == set(plans["process"])
     for topic, messages in plans["composed"].items():
+        if topic == "/stvtol/mocap/status":
+            # Its latency figure is measured against the newest /clock the bridge has taken,
+            # which depends on arrival order across processes; the data topics do not.
+            assert len(messages) == len(plans["process"][topic])
+            continue
         assert messages == plans["process"][topic], f"{topic} differs between the modes"
     # Every process wrote its parameters file and log.
     assert (tmp_path / "process" / "logs" / "plant.log").is_file()
@@ -66,7 +71,8 @@ def test_killing_a_node_ends_the_run_with_its_name_and_a_readable_bag(tmp_path):
 
     launch.ProcessGraph.start = start
     try:
-        killer = threading.Thread(target=_kill_when_running, args=(graphs, "observer"))
+        killer = threading.Thread(target=_kill_when_running,
+                                  args=(graphs, "observer", tmp_path / "kill" / "bag"))
         killer.start()
         outcome = run(plan, tmp_path / "kill", composed=False)
         killer.join()
@@ -79,21 +85,20 @@ def test_killing_a_node_ends_the_run_with_its_name_and_a_readable_bag(tmp_path):
     assert all(p.poll() is not None for p in graphs[0].processes.values())  # nothing left
 
 
-def _kill_when_running(graphs, name, timeout=60.0):
+def _kill_when_running(graphs, name, bag, timeout=90.0):
+    """SIGKILL ``name`` once the recorder has flushed some ticks to the bag."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if graphs:
-            log = graphs[0].log_dir / "plant.log"
-            if log.exists() and "plant ready" in log.read_text():
-                time.sleep(2.0)
-                graphs[0].kill(name)
-                return
+        files = list(bag.glob("*.mcap"))
+        if graphs and files and files[0].stat().st_size > 100_000:
+            graphs[0].kill(name)
+            return
         time.sleep(0.1)
 
 
 def test_a_node_that_cannot_start_is_named(tmp_path):
     plan = make_plan("paper_observers", tmp_path / "bad", duration_s=1.0,
-                     observer={"omega_o": 5000.0})
+                     node_overrides={"observer": {"omega_o": 5000.0}})
     outcome = run(plan, tmp_path / "bad")
     assert outcome.status == 1 and "observer" in outcome.reason
 

@@ -239,6 +239,8 @@ def plan_run(
             parameters["kind"] = observer
         if name == "controller":
             parameters["law"] = CONTROLLERS[controller]
+            # With a setpoint node in the graph, each tick uses its own target (determinism).
+            parameters["wait_for_setpoint"] = lockstep and "setpoint" in scenario.nodes
         if name == "recorder":
             parameters["output"] = str(plan.output)
         plan.parameters[name] = parameters

@@ -101,6 +101,9 @@ PARAMETERS = (
     ParamSpec("odom_latency_ticks", 0, "Mocap latency [ticks].", 0, 1000, read_only=True),
     ParamSpec("odom_wait_timeout_s", 0.2, "Wall time [s] a tick waits for expected odometry.",
               0.0, 60.0),
+    ParamSpec("wait_for_setpoint", False, "Lockstep: tick k also waits for the setpoint stamped "
+              "t_k (the setpoint node publishes one per tick); off = use the newest received.",
+              read_only=True),
     ParamSpec("odom_timeout_s", 0.1, "Sim-time age [s] beyond which odometry is stale.",
               0.001, 60.0),
 )
@@ -192,9 +195,14 @@ class ControllerNode(Node):
                                   throttle_duration_sec=LOG_THROTTLE_S)
 
     def _required(self) -> tuple[str, ...]:
-        return ("state", "disturbance") if self.core.law == "esmc" else ("imu",)
+        streams = ("state", "disturbance") if self.core.law == "esmc" else ("imu",)
+        if self.config["lockstep"] and self.config["wait_for_setpoint"]:
+            streams += ("setpoint",)  # the tick's own target: deterministic in any process layout
+        return streams
 
     def _on_trigger(self, stream: str, message: Any) -> None:
+        if stream not in self._required():
+            return  # e.g. the observer's outputs while the PID flies: not this law's input
         tick = self.tick_clock.tick_of(message.header.stamp)
         if tick is None or tick < self.next_tick:
             self._count("input_rejected", f"{stream} stamp off the tick grid or late")
@@ -222,7 +230,10 @@ class ControllerNode(Node):
         if not np.all(np.isfinite(target)):
             self._count("setpoint_rejected", f"setpoint not finite: {target.tolist()}")
             return
-        self.setpoint = target
+        if "setpoint" in self._required():
+            self._on_trigger("setpoint", message)  # applied when its tick is processed
+        else:
+            self.setpoint = target
 
     # -- processing ------------------------------------------------------------------------
     def _ready(self, tick: int) -> bool:
@@ -265,6 +276,9 @@ class ControllerNode(Node):
             body_rates=m.body_rates)
 
     def _control(self, tick: int, slot: Mapping[str, Any]) -> None:
+        if "setpoint" in slot:
+            p = slot["setpoint"].pose.position
+            self.setpoint = np.array([p.x, p.y, p.z], dtype=float)
         now_ns = tick * self.tick_clock.period_ns
         stamp = self.tick_clock.stamp(tick)
         reason = None
