@@ -12,6 +12,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>stvtol_common</exec_depend>
   <exec_depend>stvtol_dynamics</exec_depend>
+  <exec_depend>stvtol_wind</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
@@ -24,7 +25,6 @@
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>stvtol_wind</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

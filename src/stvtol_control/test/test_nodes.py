@@ -348,3 +348,49 @@ def test_observer_divisor_bad_odometry_and_bad_command(ros_context):
             assert np.isfinite(message.twist.twist.angular.y)
     finally:
         destroy(executor, nodes)
+
+
+def test_non_finite_observer_estimate_gives_the_safe_output(ros_context):
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(law="esmc"))
+    probe = Node("estimate_driver", context=ros_context)
+    qos = lockstep_qos()
+    odom_pub = probe.create_publisher(Odometry, "/stvtol/odom", qos)
+    state_pub = probe.create_publisher(Odometry, "/stvtol/observer/state", qos)
+    dist_pub = probe.create_publisher(AccelStamped, "/stvtol/observer/disturbance", qos)
+    recorder = Recorder(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    nodes = [controller, probe, recorder]
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and (controller.count_publishers("/stvtol/odom") == 0
+                                               or probe.count_subscribers("/stvtol/odom") == 0):
+            executor.spin_once(timeout_sec=0.05)
+        for tick in range(5):
+            stamp = CLOCK.stamp(tick)
+            odom = Odometry()
+            odom.header.stamp = stamp
+            odom.child_frame_id = "base_link_frd"
+            odom.pose.pose.orientation.y = np.sin(np.radians(87.0) / 2)
+            odom.pose.pose.orientation.w = np.cos(np.radians(87.0) / 2)
+            odom_pub.publish(odom)
+            state = Odometry()
+            state.header.stamp = stamp
+            state.pose.pose.orientation.w = 1.0
+            state.pose.pose.position.z = float("nan")
+            disturbance = AccelStamped()
+            disturbance.header.stamp = stamp
+            state_pub.publish(state)
+            dist_pub.publish(disturbance)
+            target = tick + 1
+            while time.monotonic() < deadline and len(recorder.commands) < target:
+                executor.spin_once(timeout_sec=0.02)
+        assert ticks(recorder.commands) == list(range(5))
+        assert controller.counters["safe_output_ticks"] == 5
+        assert recorder.references == []  # no reference for ticks without control
+        # The held command is the still-air trim (no valid command was ever computed).
+        trim = controller.model.trim.command()
+        np.testing.assert_allclose(recorder.commands[-1].position, trim)
+    finally:
+        destroy(executor, nodes)
