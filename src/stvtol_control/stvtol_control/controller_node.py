@@ -201,8 +201,9 @@ class ControllerNode(Node):
         return streams
 
     def _on_trigger(self, stream: str, message: Any) -> None:
-        if stream not in self._required():
-            return  # e.g. the observer's outputs while the PID flies: not this law's input
+        # Every trigger stream is kept per tick (not only the current law's), so a runtime law
+        # switch between the arrival of a tick's inputs and its processing cannot stall it;
+        # _process drops the slots of processed ticks.
         tick = self.tick_clock.tick_of(message.header.stamp)
         if tick is None or tick < self.next_tick:
             self._count("input_rejected", f"{stream} stamp off the tick grid or late")
