@@ -1,6 +1,6 @@
 scenario: paper_observers
 description: "Paper §4.2: sine X target, lumped Dryden pitch/vertical disturbance, the same ESMC fed by SCFO, LESOF or LESO."
-duration_s: 30.0
+duration_s: 20.0
 control_rate_hz: 200.0
 controller: ssmc
 observer: scfo
