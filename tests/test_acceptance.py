@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from graph_helpers import make_plan, run
+
 from stvtol_analysis.bag_reader import load_run
 from stvtol_analysis.metrics import run_metrics
 from stvtol_analysis.signals import build_signals

@@ -7,8 +7,8 @@ import time
 
 import pytest
 import yaml
-
 from graph_helpers import make_plan, payloads, run
+
 from stvtol_bringup.scenario import ScenarioError, load_scenario
 
 pytestmark = pytest.mark.ros
@@ -116,3 +116,33 @@ def test_bad_scenarios_are_refused_with_the_file_and_the_problem(tmp_path):
         load_scenario(path)
     with pytest.raises(ScenarioError, match="built-in: .*paper_fawg_hover"):
         load_scenario("no_such_scenario")
+
+
+def test_ctrl_c_stops_every_node_and_leaves_a_complete_bag(tmp_path):
+    """SIGINT to ``stvtol-sim run`` (process mode): exit 130, no node left, bag complete."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    run_dir = tmp_path / "interrupted"
+    sim = Path(sys.executable).with_name("stvtol-sim")
+    process = subprocess.Popen(
+        [str(sim), "run", "paper_observers", "--duration", "60", "--out", str(run_dir)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        files = list((run_dir / "bag").glob("*.mcap"))
+        if files and files[0].stat().st_size > 100_000:
+            break
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 130, output[-2000:]
+    assert "interrupted (Ctrl-C)" in output
+    recorded = payloads(run_dir / "bag")  # the summary section is there: complete MCAP
+    assert len(recorded["/stvtol/ground_truth/odom"]) > 10
+    assert (run_dir / "bag" / "metadata.yaml").is_file()
+    leftovers = subprocess.run(["pgrep", "-f", str(run_dir)], capture_output=True, text=True)
+    assert leftovers.stdout.strip() == ""  # no node of this run is still alive

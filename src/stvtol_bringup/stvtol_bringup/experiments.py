@@ -119,6 +119,8 @@ def run_experiment(
         print(f"    {status}: {outcome.reason} (wall {outcome.wall_time_s:.1f} s, "
               f"RTF {outcome.real_time_factor:.2f})", flush=True)
         runs.append(ExperimentRun(configuration, plan, run_dir, outcome))
+        if outcome.status == 130:  # Ctrl-C ends the whole experiment, not just this run
+            return runs, None
     if not report:
         return runs, None
     from stvtol_analysis.report import RunInput, make_report

@@ -15,6 +15,7 @@ recorder last so that the bag is complete. Nothing keeps running afterwards.
 
 from __future__ import annotations
 
+import ctypes
 import importlib
 import os
 import signal
@@ -25,6 +26,8 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from rclpy.executors import ExternalShutdownException
 
 from stvtol_bringup.graph import NODES
 from stvtol_bringup.runner_node import RunnerNode
@@ -69,6 +72,13 @@ def resolve_executable(package: str, executable: str) -> str:
     raise FileNotFoundError(f"executable '{executable}' of package '{package}' not found")
 
 
+def _terminate_with_parent() -> None:
+    """In the child before exec: get SIGTERM if the runner dies (even by SIGKILL), so no node
+    outlives its run (Linux ``prctl(PR_SET_PDEATHSIG)``); the nodes close cleanly on SIGTERM."""
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def _last_line(path: Path) -> str:
     try:
         lines = [line for line in path.read_text(errors="replace").splitlines() if line.strip()]
@@ -100,7 +110,7 @@ class ProcessGraph:
             log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in stop()
             self.processes[name] = subprocess.Popen(
                 command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                env=environment, start_new_session=True)
+                env=environment, start_new_session=True, preexec_fn=_terminate_with_parent)
             log.close()  # the child holds its own descriptor
 
     def poll(self) -> RunOutcome | None:
@@ -231,7 +241,8 @@ def supervise(
                                             f"{'; '.join(missing[:6])}")
             elif now > deadline:
                 outcome = RunOutcome(1, f"run did not finish within {run_timeout_s:g} s")
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
+        # rclpy's own SIGINT handler shuts the context down (ExternalShutdownException).
         outcome = RunOutcome(130, "interrupted (Ctrl-C): nodes stopped, bag closed")
     except RuntimeError as error:  # a composed node failed to construct
         outcome = RunOutcome(1, str(error))

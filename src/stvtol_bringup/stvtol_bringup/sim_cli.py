@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -56,7 +57,12 @@ def execute(
 
     Uses ``ROS_DOMAIN_ID`` when set (tests, campaigns), else reserves a free domain.
     """
+    if executor_kind == "events" and not composed:
+        raise ScenarioError("--executor events needs --composed: rclpy 7.1.6's EventsExecutor "
+                            "busy-waits and ignores SIGINT, so node processes keep the "
+                            "SingleThreadedExecutor")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    signal.signal(signal.SIGTERM, _raise_interrupt)  # SIGTERM stops a run like Ctrl-C
     reservation = None
     if "ROS_DOMAIN_ID" not in os.environ:
         reservation = reserve_domain_id()
@@ -100,6 +106,10 @@ def execute(
             reservation.release()
             del os.environ["ROS_DOMAIN_ID"]
     return outcome
+
+
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -177,7 +187,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"stvtol-sim: {scenario.name} ({plan.controller}/{plan.observer}, seed {plan.seed}, "
           f"{'composed' if args.composed else 'one process per node'}, "
           f"{'real time' if args.realtime else 'lockstep'}) → {run_dir}")
-    outcome = execute(plan, run_dir, args.composed, args.executor)
+    try:
+        outcome = execute(plan, run_dir, args.composed, args.executor)
+    except ScenarioError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
     stream = sys.stdout if outcome.ok else sys.stderr
     print(f"{'done' if outcome.ok else 'error'}: {outcome.reason} "
           f"(wall {outcome.wall_time_s:.1f} s, real-time factor {outcome.real_time_factor:.2f})",
