@@ -3,7 +3,10 @@
 The start gate holds the run until the whole graph is connected — every node of the plan is
 on the graph with every subscription its parameters imply (:func:`expected_subscriptions`), the
 recorder subscribes to every recorded topic that has a publisher, and the set of (topic,
-subscriber) pairs has been stable for ``settle_s`` — then publishes the run info
+subscriber) pairs has been stable for ``settle_s`` (2 s: the graph view can run ahead of the
+DDS endpoint matching on a loaded machine, and a publisher that has not matched its reader yet
+would lose tick 0; the plant's own outputs are checked on matched readers) — then publishes
+the run info
 (transient local). The plant, started with ``wait_for_run_info``, emits tick 0 only then, so
 no node misses a tick. Progress (sim time from ``/clock``, real-time factor) is drawn with tqdm.
 """
@@ -31,7 +34,7 @@ class RunnerNode(Node):
     """Gate, run info and progress bar for one run."""
 
     def __init__(self, parameters: Mapping[str, Mapping[str, Any]], run_info: dict,
-                 duration_s: float, show_progress: bool = True, settle_s: float = 0.5,
+                 duration_s: float, show_progress: bool = True, settle_s: float = 2.0,
                  **kwargs: object) -> None:
         super().__init__("stvtol_sim", **kwargs)
         self.expected_nodes = set(parameters)
