@@ -30,13 +30,16 @@ class DomainReservation:
         self.lock_file.close()
 
 
-def reserve_domain_id(first: int = FIRST_DOMAIN, last: int = LAST_DOMAIN) -> DomainReservation:
-    """Return the first domain in ``[first, last]`` that no other process holds.
+def reserve_domain_id(first: int = FIRST_DOMAIN, last: int = LAST_DOMAIN,
+                      start: int | None = None) -> DomainReservation:
+    """Return the first domain in ``[first, last]``, searching from ``start`` (default: one
+    derived from the process id), that no other process holds.
 
     Raises ``RuntimeError`` naming the range when all are taken.
     """
     lock_dir = tempfile.gettempdir()
-    start = first + os.getpid() % (last - first + 1)
+    if start is None:
+        start = first + os.getpid() % (last - first + 1)
     for offset in range(last - first + 1):
         domain = first + (start - first + offset) % (last - first + 1)
         handle = open(os.path.join(lock_dir, f"stvtol-ros-domain-{domain}.lock"), "wb")
