@@ -132,8 +132,9 @@ def test_loop_and_generated_clock(ros_context, tmp_path):
     assert infos and infos[0] == "scenario: replay"
     # Generated /clock carries bag time; the recorded /clock (12345 s) is not replayed.
     assert clocks and all(T0 <= c <= T0 + (COUNT - 1) * STEP + 1 for c in clocks)
-    first_loop = clocks[: clocks.index(max(clocks)) + 1]
-    assert first_loop == sorted(first_loop)
+    # Within a loop the generated clock only moves forward; it steps back once per restart.
+    backward_steps = sum(1 for a, b in zip(clocks, clocks[1:], strict=False) if b < a)
+    assert 1 <= backward_steps <= player.loops
     for node in (player, listener):
         node.destroy_node()
 
