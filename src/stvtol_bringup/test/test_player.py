@@ -110,8 +110,10 @@ def test_playback_timing_rate_and_remapping(ros_context, tmp_path):
 @pytest.mark.ros
 def test_loop_and_generated_clock(ros_context, tmp_path):
     bag, _ = flight_bag(tmp_path / "bag")
+    # start_delay_s: let all three of the listener's subscriptions match before the first
+    # message (wait_for_subscribers only sees one), so nothing of loop 1 is lost.
     player = make_player(ros_context, bag, rate=4.0, loop=True, publish_clock=True,
-                         clock_rate_hz=200.0)
+                         clock_rate_hz=200.0, start_delay_s=0.5)
     listener = Node("listener", context=ros_context)
     setpoints: list[float] = []
     clocks: list[int] = []
