@@ -23,7 +23,6 @@ setup(
     entry_points={
         "console_scripts": [
             "plant = stvtol_dynamics.plant_node:main",
-            "hover_demo = stvtol_dynamics.hover_demo:main",
         ],
     },
 )
