@@ -35,9 +35,3 @@ def quaternion_to_pitch(quaternion_xyzw: ArrayLike) -> NDArray[np.float64]:
     rotation = Rotation.from_quat(np.asarray(quaternion_xyzw, dtype=float))
     nose = rotation.apply(np.array([1.0, 0.0, 0.0]))
     return np.arctan2(-nose[..., 2], nose[..., 0])
-
-
-def is_finite_unit_quaternion(quaternion_xyzw: ArrayLike, tolerance: float = 1e-3) -> bool:
-    """True when the quaternion is finite and its norm is within ``tolerance`` of 1."""
-    q = np.asarray(quaternion_xyzw, dtype=float)
-    return bool(np.all(np.isfinite(q)) and abs(np.linalg.norm(q) - 1.0) <= tolerance)

@@ -8,7 +8,6 @@ that is already done). No sample is ever reused for another tick.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -71,13 +70,3 @@ class TickMailbox:
         samples = {name: self._slots[name].pop(self.current_tick) for name in self.streams}
         self.current_tick += 1
         return samples
-
-    def totals(self, names: Iterable[str] | None = None) -> StreamCounters:
-        """Sum of the counters over ``names`` (default: all streams)."""
-        total = StreamCounters()
-        for name in names if names is not None else self.streams:
-            c = self.counters[name]
-            total.accepted += c.accepted
-            total.duplicates += c.duplicates
-            total.late += c.late
-        return total

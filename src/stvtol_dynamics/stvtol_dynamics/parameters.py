@@ -8,7 +8,7 @@ outside the physical range below, with a message naming the key, the value and t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -189,8 +189,3 @@ def load_vehicle_parameters(path: str | Path | None = None) -> VehicleParameters
     except yaml.YAMLError as error:
         raise VehicleParameterError(f"{file}: not valid YAML: {error}") from error
     return parameters_from_mapping(data, str(file))
-
-
-def parameter_names() -> tuple[str, ...]:
-    """Field names in declaration order."""
-    return tuple(f.name for f in fields(VehicleParameters))

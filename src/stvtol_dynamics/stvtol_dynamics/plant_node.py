@@ -53,7 +53,7 @@ from stvtol_common.timing import TickClock
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.imu import ImuModel, ImuNoise
 from stvtol_dynamics.parameters import load_vehicle_parameters
-from stvtol_dynamics.simulator import PlantSimulator, SafetyLimits
+from stvtol_dynamics.simulator import GroundTruth, PlantSimulator, SafetyLimits
 from stvtol_dynamics.trim import hover_trim
 
 COMMAND_TOPIC = "/stvtol/actuators/command"
@@ -406,7 +406,8 @@ class PlantNode(Node):
         self.last_inputs = (command, wind, lumped)
         if tick % self.status_every == 0:
             self.status_pub.publish(self._status_message(stamp))
-        reason = self.simulator.divergence()
+        truth = self.simulator.ground_truth()  # of the new state: checked, then published
+        reason = self.simulator.divergence(truth)
         if reason is not None:
             self.status_pub.publish(self._status_message(stamp, error=reason))
             self._finish(f"plant: run stopped, {reason}", EXIT_FAILURE)
@@ -417,7 +418,7 @@ class PlantNode(Node):
                          f"({self.tick_clock.seconds(done):.3f} s)")
         if self.lockstep:
             self.wait_since = time.monotonic()
-            self._publish_tick()
+            self._publish_tick(truth)
 
     def _finish(self, reason: str, status: int = 0) -> None:
         """End the run once every reliable output has been acknowledged by its readers, so the
@@ -433,14 +434,14 @@ class PlantNode(Node):
         raise RunFinished(reason, status)
 
     # -- outputs ---------------------------------------------------------------------------
-    def _publish_tick(self) -> None:
+    def _publish_tick(self, truth: GroundTruth | None = None) -> None:
         """Publish /clock, ground truth and IMU of the current state, stamped t_k."""
         tick = self.mailbox.current_tick
         stamp = self.tick_clock.stamp(tick)
         self.clock_pub.publish(ClockMessage(clock=stamp))
-        truth = self.simulator.ground_truth()
+        truth = truth or self.simulator.ground_truth()
         self.odom_pub.publish(self._odom_message(stamp, truth))
-        specific_force = self.simulator.specific_force(*self.last_inputs)
+        specific_force = self.simulator.specific_force(*self.last_inputs, truth=truth)
         gyro, accel = self.imu.measure(truth.body_rates, specific_force)
         self.imu_pub.publish(self._imu_message(stamp, gyro, accel))
 

@@ -183,8 +183,10 @@ class PlantSimulator:
         velocity_body = np.einsum("...ji,...j->...i", rotation, velocity)
         return GroundTruth(position, quaternion, velocity, velocity_body, rates, longitudinal)
 
-    def specific_force(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike) -> Array:
-        """Accelerometer truth R(q)ᵀ(v̇ − g e_z) in body FRD [m/s²]."""
+    def specific_force(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike,
+                       truth: GroundTruth | None = None) -> Array:
+        """Accelerometer truth R(q)ᵀ(v̇ − g e_z) in body FRD [m/s²] (``truth``: the current
+        :meth:`ground_truth`, when the caller already has it)."""
         rate = self.derivative(command, wind, lumped)
         if self.model_name == "3dof":
             zeros = np.zeros_like(rate[..., L.LON_U])
@@ -192,14 +194,15 @@ class PlantSimulator:
         else:
             acceleration = rate[..., L.SIX_VELOCITY]
         acceleration = acceleration - np.array([0.0, 0.0, self.params.gravity])
-        truth = self.ground_truth()
+        truth = truth or self.ground_truth()
         return np.einsum("...ji,...j->...i", rotation_matrices(truth.quaternion), acceleration)
 
-    def divergence(self) -> str | None:
-        """Why the run must stop (non-finite state, ground impact, runaway), or None."""
+    def divergence(self, truth: GroundTruth | None = None) -> str | None:
+        """Why the run must stop (non-finite state, ground impact, runaway), or None
+        (``truth``: the current :meth:`ground_truth`, when the caller already has it)."""
         if not np.all(np.isfinite(self.state)):
             return f"state became non-finite at t={self.time:.3f} s"
-        truth = self.ground_truth()
+        truth = truth or self.ground_truth()
         limits = self.limits
         if np.any(truth.position[..., 2] >= limits.ground_z):
             return (f"ground impact at t={self.time:.3f} s (z={np.max(truth.position[..., 2]):.2f}"
