@@ -24,7 +24,7 @@ seed run alone (batch size 1), and both equal the graph run up to floating-point
 A row that diverges stops being recorded at that tick (the graph run ends there) and is
 parked at its start state so the other rows carry on. Rows must stay in step on the timing
 decisions (odometry present, stale, safe output): a row that would take a different branch
-raises :class:`RowsOutOfStep`, and the caller re-runs the rows one by one.
+raises :class:`RowsOutOfStepError`, and the caller re-runs the rows one by one.
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ STATES = ("X", "u", "theta", "q", "Z", "w")
 DISTURBANCES = ("d_u", "d_q", "d_w")
 
 
-class RowsOutOfStep(RuntimeError):
+class RowsOutOfStepError(RuntimeError):
     """Batch rows need different timing branches this tick (e.g. one row's odometry is
     stale); the batch cannot advance them together."""
 
@@ -176,7 +176,7 @@ def _same(mask: NDArray[np.bool_], what: str) -> bool:
         return True
     if not np.any(mask):
         return False
-    raise RowsOutOfStep(f"rows differ on {what}")
+    raise RowsOutOfStepError(f"rows differ on {what}")
 
 
 def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None,
@@ -321,7 +321,7 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
             esmc = core.law == "esmc"
             if esmc and not (np.all(np.isfinite(estimate_msg[alive]))
                              and np.all(np.isfinite(disturbance_msg[alive]))):
-                raise RowsOutOfStep("observer estimate not finite in a live row")
+                raise RowsOutOfStepError("observer estimate not finite in a live row")
             inputs = ControllerInputs(
                 setpoint=np.tile(target[[0, 2]], (batch, 1)), position=odom.position[:, [0, 2]],
                 velocity=odom.velocity_ned[:, [0, 2]], pitch=odom.pitch,
@@ -331,7 +331,7 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
                 quaternion=odom.quaternion, body_rates=odom.body_rates)
             output = core.step(inputs)
             if not np.all(np.isfinite(output.command[alive])):
-                raise RowsOutOfStep("non-finite command in a live row")
+                raise RowsOutOfStepError("non-finite command in a live row")
             published = output.command
             ref = output.reference
             traces.reference[k] = np.stack([ref[:, 0], ref[:, 2],
