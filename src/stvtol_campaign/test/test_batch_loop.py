@@ -1,0 +1,58 @@
+"""The batch loop: row i of a batch equals the run of seed i alone; divergence is per row."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stvtol_campaign.loop import run_batch
+from stvtol_campaign.metrics import METRICS, batch_metrics
+from stvtol_campaign.planning import setup_for
+
+FIELDS = ("truth", "reference", "estimate", "true_disturbance", "estimated_disturbance",
+          "position", "target", "command")
+
+
+def _assert_row_equals_single(batch, single, row):
+    for name in FIELDS:
+        a = getattr(batch, name)[:, row]
+        b = getattr(single, name)[:, 0]
+        # Exact: the same floating-point operations per row whatever the batch size.
+        assert np.array_equal(a, b, equal_nan=True), f"{name} of row {row} differs"
+    assert batch.ticks[row] == single.ticks[0]
+    assert batch.reason[row] == single.reason[0]
+
+
+@pytest.mark.parametrize("controller", ["ssmc", "pid"])
+def test_batch_row_equals_single_run_fawg(controller):
+    setup = setup_for("paper_fawg_hover", controller, "scfo", {"omega_o": 25.0},
+                      duration_s=0.4)
+    batch = run_batch(setup, [1, 2, 3])
+    single = run_batch(setup, [2])
+    _assert_row_equals_single(batch, single, 1)
+    # Different seeds are different runs (the mocap and IMU noise differ).
+    assert not np.array_equal(batch.truth[:, 0], batch.truth[:, 1])
+
+
+def test_a_diverging_row_stops_alone_and_the_others_match_their_single_runs():
+    # 200 ms of mocap latency > the controller's 0.1 s odometry timeout: it holds the trim
+    # command and the open-loop unstable hover tips over in the lumped Dryden disturbance.
+    setup = setup_for("paper_observers", "ssmc", "scfo", {"mocap_latency_ticks": 40},
+                      duration_s=1.3)
+    batch = run_batch(setup, [1, 3])
+    assert batch.reason[0] is not None and "attitude runaway" in batch.reason[0]
+    assert batch.ticks[0] < setup.n_ticks
+    assert np.all(np.isnan(batch.truth[batch.ticks[0]:, 0]))
+    single = run_batch(setup, [3])
+    _assert_row_equals_single(batch, single, 1)
+
+
+def test_metrics_are_the_analysis_metrics_and_finite():
+    setup = setup_for("paper_observers", "ssmc", "leso", {}, duration_s=0.5)
+    traces = run_batch(setup, [1])
+    (row,) = batch_metrics(traces, t_start_s=0.1, window_s=0.2)
+    assert set(row) == set(METRICS)
+    assert all(np.isfinite(v) for v in row.values())
+    # The controller holds its command at tick 0 (no odometry yet): no reference there.
+    assert np.isnan(traces.reference[0, 0, 0]) and np.isfinite(traces.reference[1, 0, 0])
+    assert traces.safe_ticks == 1

@@ -1,0 +1,99 @@
+"""Campaigns on Dask: a 2-worker LocalCluster, failures recorded, determinism, resume."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from stvtol_campaign.execute import run_campaign
+from stvtol_campaign.results import MANIFEST, TABLE
+from stvtol_campaign.spec import load_campaign
+
+# Three configurations × 2 seeds, one run per shard: nominal (ok), 200 ms mocap latency (the
+# controller holds its command on stale odometry and the vehicle tips over: diverged) and a
+# plant three times heavier than its thrust can hover (no trim: failed).
+CAMPAIGN = """
+campaign: tiny
+scenarios: [paper_observers]
+duration_s: 1.05
+controllers: [ssmc]
+observers: [scfo]
+grid:
+  mocap_latency_ticks: [1, 40]
+  mass_mismatch_pct: [0, 200]
+seeds: [1, 2]
+shard_size: 1
+metrics: {window_s: 0.2}
+"""
+
+
+@pytest.fixture(scope="module")
+def spec(tmp_path_factory):
+    path = tmp_path_factory.mktemp("campaign") / "tiny.yaml"
+    path.write_text(CAMPAIGN)
+    return load_campaign(path)
+
+
+@pytest.fixture(scope="module")
+def two_workers(spec, tmp_path_factory):
+    from distributed import Client, LocalCluster
+
+    out = tmp_path_factory.mktemp("two")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None, host="127.0.0.1") as cluster, \
+            Client(cluster) as client:
+        outcome = run_campaign(spec, out, client=client, show_progress=False)
+    return out, outcome
+
+
+@pytest.fixture(scope="module")
+def one_worker_client():
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None, host="127.0.0.1") as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+def test_two_worker_cluster_runs_the_campaign_and_records_failures(two_workers):
+    out, outcome = two_workers
+    rows = outcome.rows
+    assert len(rows) == 8 and outcome.shards_run == 8
+    by_cell = {(r["mocap_latency_ticks"], r["mass_mismatch_pct"], r["seed"]): r for r in rows}
+    assert by_cell[(1.0, 0.0, 1)]["status"] == "ok"
+    assert by_cell[(1.0, 0.0, 2)]["status"] == "ok"
+    assert by_cell[(1.0, 0.0, 1)]["hover_rmse"] > 0
+    diverged = by_cell[(40.0, 0.0, 1)]
+    assert diverged["status"] == "diverged" and "attitude runaway" in diverged["reason"]
+    assert diverged["ticks"] < 210
+    failed = by_cell[(1.0, 200.0, 2)]
+    assert failed["status"] == "failed" and "TrimError" in failed["reason"]
+    assert (out / TABLE).is_file()
+    manifest = json.loads((out / MANIFEST).read_text())
+    assert len(manifest["shards"]) == 8
+
+
+def test_results_do_not_depend_on_the_worker_count(spec, two_workers, one_worker_client,
+                                                   tmp_path):
+    out, _ = two_workers
+    outcome = run_campaign(spec, tmp_path / "one", client=one_worker_client,
+                           show_progress=False)
+    assert outcome.table.read_bytes() == (out / TABLE).read_bytes()
+
+
+def test_resume_runs_only_the_missing_shards(spec, two_workers, one_worker_client, tmp_path):
+    out, _ = two_workers
+    resumed = tmp_path / "resumed"
+    shutil.copytree(out, resumed)
+    manifest = json.loads((resumed / MANIFEST).read_text())
+    key = sorted(manifest["shards"])[0]
+    (resumed / manifest["shards"][key]["file"]).unlink()  # as if interrupted mid-shard
+    (resumed / TABLE).unlink()
+    outcome = run_campaign(spec, resumed, client=one_worker_client, show_progress=False)
+    assert (outcome.shards_run, outcome.shards_skipped) == (1, 7)
+    assert (resumed / TABLE).read_bytes() == (out / TABLE).read_bytes()
+    again = run_campaign(spec, resumed, client=one_worker_client, show_progress=False)
+    assert again.shards_run == 0

@@ -1,0 +1,52 @@
+"""The batched bridge estimator equals the single-stream estimator row by row."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from stvtol_mocap_bridge.batch_estimator import VERDICTS, BatchPoseEstimator
+from stvtol_mocap_bridge.emulator_core import EmulatorConfig, MocapEmulator
+from stvtol_mocap_bridge.pose_estimator import EstimatorConfig, MocapPoseEstimator
+
+
+def test_batch_rows_match_single_estimators_with_dropouts_outliers_and_resets():
+    rows = 4
+    config = EstimatorConfig()
+    emulator = MocapEmulator(EmulatorConfig(
+        latency_ticks=1, dropout_probability=0.05, outlier_probability=0.02,
+        dropout_windows_s=((0.5, 0.9),)), list(range(rows)))
+    batch = BatchPoseEstimator(config, rows)
+    singles = [MocapPoseEstimator(config) for _ in range(rows)]
+    largest = 0.0
+    verdicts = set()
+    for k in range(300):
+        t = k * 0.005
+        position = np.array([[np.sin(t + i), 0.1 * i, -1.0 + 0.2 * np.cos(2 * t)]
+                             for i in range(rows)])
+        attitude = Rotation.from_euler("y", [[1.5 + 0.1 * np.sin(3 * t + i)]
+                                             for i in range(rows)]).as_quat()
+        for sample in emulator.step(k, k * 5_000_000, position, attitude):
+            out = batch.update(sample.stamp_ns, sample.position, sample.quaternion_xyzw,
+                               sample.delivered)
+            for i in range(rows):
+                if not sample.delivered[i]:
+                    assert out.verdict[i] == -1
+                    continue
+                verdict, estimate = singles[i].update(sample.stamp_ns, sample.position[i],
+                                                      sample.quaternion_xyzw[i])
+                assert VERDICTS[out.verdict[i]] == verdict
+                verdicts.add(verdict.value)
+                if estimate is not None:
+                    for a, b in ((estimate.position_ned, out.position_ned[i]),
+                                 (estimate.velocity_body, out.velocity_body[i]),
+                                 (estimate.angular_rate_body, out.angular_rate_body[i]),
+                                 (estimate.quaternion_frd_ned, out.quaternion_frd_ned[i])):
+                        largest = max(largest, float(np.max(np.abs(a - b))))
+    # The scenario exercised the reset (after the 0.4 s window), jump and normal paths.
+    assert {"accepted", "reset", "jump"} <= verdicts
+    # Round-off only (the single estimator multiplies 2×2 matrices with BLAS).
+    assert largest < 1e-12
+    for i, single in enumerate(singles):
+        assert batch.counts["dropouts"][i] == single.counters.dropouts
+        assert batch.counts["rejected"][i] == single.counters.rejected

@@ -1,0 +1,58 @@
+"""A campaign's batch run of seed s agrees with the ROS graph's lockstep run of seed s (issue 9).
+
+The graph runs composed in lockstep for 3 s (tests/graph_helpers.py); the batch loop runs the
+same scenario, configuration and seed. Tolerance (README "Monte Carlo campaigns",
+stvtol_campaign.replay): every state sample within 1e-6 SI and every DESIGN.md §9 metric within
+1e-6·max(1, |value|) — round-off measures 1e-12 on states and ≤ 3e-9 on the disturbances.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from graph_helpers import make_plan, run
+
+from stvtol_analysis.bag_reader import load_run
+from stvtol_analysis.metrics import run_metrics
+from stvtol_analysis.signals import DISTURBANCES, STATES, build_signals
+from stvtol_campaign.loop import run_batch
+from stvtol_campaign.metrics import METRICS, row_signals
+from stvtol_campaign.planning import setup_for
+from stvtol_campaign.replay import METRIC_TOLERANCE, STATE_TOLERANCE
+
+pytestmark = pytest.mark.ros
+
+DURATION_S = 3.0
+SEED = 4
+
+
+def test_batch_run_agrees_with_the_graph_run_of_the_same_seed(tmp_path):
+    # A grid point away from the defaults, so the parameter plumbing is checked too.
+    plan = make_plan("paper_fawg_hover", tmp_path / "graph", duration_s=DURATION_S, seed=SEED,
+                     controller="ssmc", observer="scfo",
+                     node_overrides={"observer": {"omega_o": 25.0},
+                                     "mocap_emulator": {"latency_ticks": 2}})
+    outcome = run(plan, tmp_path / "graph")
+    assert outcome.ok, outcome.reason
+    graph = build_signals(load_run(tmp_path / "graph" / "bag"))
+
+    setup = setup_for("paper_fawg_hover", "ssmc", "scfo",
+                      {"omega_o": 25.0, "mocap_latency_ticks": 2}, duration_s=DURATION_S)
+    batch = row_signals(run_batch(setup, [SEED]), 0)
+
+    assert len(graph.t) == len(batch.t) == round(DURATION_S * 200)
+    for part in ("truth", "estimate", "reference"):
+        for key in STATES:
+            g, b = getattr(graph, part)[key], getattr(batch, part)[key]
+            assert np.array_equal(np.isnan(g), np.isnan(b)), f"{part}.{key}: NaN pattern"
+            assert np.nanmax(np.abs(g - b)) <= STATE_TOLERANCE, f"{part}.{key}"
+    for key in DISTURBANCES:
+        assert np.max(np.abs(graph.true_disturbance[key] - batch.true_disturbance[key])) \
+            <= STATE_TOLERANCE, key
+    # The run moved: the comparison is not between two resting vehicles.
+    assert np.ptp(graph.truth["Z"]) > 1e-3
+    graph_metrics = run_metrics(graph, 0.0, 1.0)
+    batch_metrics = run_metrics(batch, 0.0, 1.0)
+    for metric in METRICS:
+        g, b = graph_metrics[metric], batch_metrics[metric]
+        assert abs(g - b) <= METRIC_TOLERANCE * max(1.0, abs(g)), (metric, g, b)
