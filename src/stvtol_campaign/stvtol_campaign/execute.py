@@ -28,8 +28,8 @@ from stvtol_campaign.results import ResultsDirectory
 from stvtol_campaign.shards import STATUS_OK, ShardSpec, make_shards, run_shard
 from stvtol_campaign.spec import CampaignSpec
 
-#: Ticks between two progress messages from a worker.
-PROGRESS_EVERY_TICKS = 200
+#: Client poll period [s] of the progress queue and the finished shards.
+POLL_S = 0.5
 
 
 @dataclass
@@ -138,10 +138,13 @@ def _run_on(client: Any, queue_type: Any, as_completed: Any, spec: CampaignSpec,
                 done += 1
                 bar.set_postfix_str(f"{done}/{len(futures)} shards")
             try:
-                for run_ticks in queue.get(timeout=0.5, batch=True):
-                    bar.update(run_ticks)
-            except Exception:  # noqa: BLE001 — an empty queue times out
-                time.sleep(0.2)
+                # batch=True returns at once with whatever is waiting (maybe nothing)
+                received = queue.get(batch=True)
+            except Exception:  # noqa: BLE001 — progress is best effort
+                received = []
+            bar.update(sum(received))
+            if not received:
+                time.sleep(POLL_S)
         bar.update(max(0, bar.total - bar.n))
     finally:
         bar.close()

@@ -166,6 +166,8 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
             raise BatchSetupError(f"plant lumped topic {topic} has no modelled publisher")
     emulator = v["mocap_emulator"]
     bridge = v["bridge"]
+    if bridge["pose_output"] != "measured":
+        raise BatchSetupError("the batch loop models the bridge's measured pose output only")
     if bridge["mocap_frame"] != emulator["mocap_frame"]:
         raise BatchSetupError("bridge and mocap_emulator use different mocap frames")
     observer = v.get("observer")
