@@ -17,7 +17,7 @@ from stvtol_analysis.metrics import run_metrics
 from stvtol_analysis.signals import DISTURBANCES, STATES, build_signals
 from stvtol_campaign.loop import run_batch
 from stvtol_campaign.metrics import METRICS, row_signals
-from stvtol_campaign.planning import setup_for
+from stvtol_campaign.planning import PATIENT_WAITS, setup_for
 from stvtol_campaign.replay import METRIC_TOLERANCE, STATE_TOLERANCE
 
 pytestmark = pytest.mark.ros
@@ -27,10 +27,13 @@ SEED = 4
 
 
 def test_batch_run_agrees_with_the_graph_run_of_the_same_seed(tmp_path):
-    # A grid point away from the defaults, so the parameter plumbing is checked too.
+    # A grid point away from the defaults, so the parameter plumbing is checked too. The
+    # lockstep waits are made patient: on a starved CPU the nodes' 0.2 s wall-clock odometry
+    # timeout would otherwise let a tick go on without its odometry (the graph then differs).
     plan = make_plan("paper_fawg_hover", tmp_path / "graph", duration_s=DURATION_S, seed=SEED,
                      controller="ssmc", observer="scfo",
-                     node_overrides={"observer": {"omega_o": 25.0},
+                     node_overrides={**PATIENT_WAITS,
+                                     "observer": {**PATIENT_WAITS["observer"], "omega_o": 25.0},
                                      "mocap_emulator": {"latency_ticks": 2}})
     outcome = run(plan, tmp_path / "graph")
     assert outcome.ok, outcome.reason

@@ -46,6 +46,13 @@ ALIASES = {"K": ("switching_pitch", "switching_altitude"),
 AERO_KEYS = ("lift_coefficient_zero", "lift_slope", "drag_coefficient_zero", "moment_slope",
              "pitch_damping")
 INTEGER_PARAMETERS = {"mocap_latency_ticks", "mocap_rate_divisor"}
+#: Wall-clock patience [s] of a replay's lockstep waits. The observer and controller give up
+#: waiting for a tick's odometry after ``odom_wait_timeout_s`` (0.2 s) of wall time and carry
+#: on without it; on a starved CPU that changes the run. A replay waits instead (values only
+#: depend on the lockstep inputs then).
+PATIENT_WAITS = {"observer": {"odom_wait_timeout_s": 60.0, "command_wait_timeout_s": 60.0},
+                 "controller": {"odom_wait_timeout_s": 60.0},
+                 "plant": {"input_timeout_s": 60.0}}
 
 
 def expand_aliases(point: dict[str, Any]) -> dict[str, Any]:
@@ -82,8 +89,10 @@ def vehicle_yaml(params: VehicleParameters) -> str:
 
 def make_plan(scenario: str | Path, controller: str, observer: str, seed: int,
               point: dict[str, Any], duration_s: float | None = None,
-              output: Path | None = None, plant_vehicle_file: Path | None = None) -> RunPlan:
-    """The graph's plan of one run of a grid point (``output``: the bag directory)."""
+              output: Path | None = None, plant_vehicle_file: Path | None = None,
+              patient: bool = False) -> RunPlan:
+    """The graph's plan of one run of a grid point (``output``: the bag directory;
+    ``patient``: the :data:`PATIENT_WAITS` for a replay)."""
     loaded = load_scenario(scenario)
     nodes = {name: dict(values) for name, values in loaded.nodes.items()}
     for key, value in expand_aliases(point).items():
@@ -94,6 +103,10 @@ def make_plan(scenario: str | Path, controller: str, observer: str, seed: int,
             float(value)
     if plant_vehicle_file is not None:
         nodes["plant"]["vehicle_file"] = str(plant_vehicle_file)
+    if patient:
+        for node, values in PATIENT_WAITS.items():
+            if node in nodes:
+                nodes[node].update(values)
     loaded = replace(loaded, nodes=nodes,
                      duration_s=float(duration_s) if duration_s else loaded.duration_s)
     out = output or Path("unused") / "bag"

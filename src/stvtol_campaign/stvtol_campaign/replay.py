@@ -94,7 +94,7 @@ def replay_run(scenario: str, controller: str, observer: str, point: dict[str, A
         vehicle_file = run_dir / "plant_vehicle.yaml"
         vehicle_file.write_text(vehicle_yaml(plant_vehicle(load_vehicle_parameters(), expanded)))
     plan = make_plan(scenario, controller, observer, seed, point, duration_s,
-                     output=run_dir / "bag", plant_vehicle_file=vehicle_file)
+                     output=run_dir / "bag", plant_vehicle_file=vehicle_file, patient=True)
     label = f"{scenario} {controller}/{observer} seed {seed}"
     outcome = execute(plan, run_dir, composed=True, show_progress=False)
     traces = run_batch(setup_for(scenario, controller, observer, point, duration_s), [seed])
