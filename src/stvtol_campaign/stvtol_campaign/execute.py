@@ -95,7 +95,7 @@ def run_campaign(spec: CampaignSpec, out: Path, scheduler: str | None = None,
         else:
             n = workers or max(1, min(os.cpu_count() or 1, len(todo)))
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, host="127.0.0.1")
+                                   dashboard_address=":0", host="127.0.0.1")
             client = Client(cluster)
     try:
         if todo:

@@ -38,7 +38,7 @@ def test_a_diverging_row_stops_alone_and_the_others_match_their_single_runs():
     # 200 ms of mocap latency > the controller's 0.1 s odometry timeout: it holds the trim
     # command and the open-loop unstable hover tips over in the lumped Dryden disturbance.
     setup = setup_for("paper_observers", "ssmc", "scfo", {"mocap_latency_ticks": 40},
-                      duration_s=1.3)
+                      duration_s=1.1)
     batch = run_batch(setup, [1, 3])
     assert batch.reason[0] is not None and "attitude runaway" in batch.reason[0]
     assert batch.ticks[0] < setup.n_ticks

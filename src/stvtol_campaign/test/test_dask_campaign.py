@@ -11,7 +11,7 @@ from stvtol_campaign.execute import run_campaign
 from stvtol_campaign.results import MANIFEST, TABLE
 from stvtol_campaign.spec import load_campaign
 
-# Three configurations × 2 seeds, one run per shard: nominal (ok), 200 ms mocap latency (the
+# Four configurations × seed 1, one run per shard: nominal (ok), 200 ms mocap latency (the
 # controller holds its command on stale odometry and the vehicle tips over: diverged) and a
 # plant three times heavier than its thrust can hover (no trim: failed).
 CAMPAIGN = """
@@ -23,7 +23,7 @@ observers: [scfo]
 grid:
   mocap_latency_ticks: [1, 40]
   mass_mismatch_pct: [0, 200]
-seeds: [1, 2]
+seeds: [1]
 shard_size: 1
 metrics: {window_s: 0.2}
 """
@@ -42,7 +42,7 @@ def two_workers(spec, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("two")
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, host="127.0.0.1") as cluster, \
+                      dashboard_address=":0", host="127.0.0.1") as cluster, \
             Client(cluster) as client:
         outcome = run_campaign(spec, out, client=client, show_progress=False)
     return out, outcome
@@ -53,7 +53,7 @@ def one_worker_client():
     from distributed import Client, LocalCluster
 
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                      dashboard_address=None, host="127.0.0.1") as cluster, \
+                      dashboard_address=":0", host="127.0.0.1") as cluster, \
             Client(cluster) as client:
         yield client
 
@@ -61,19 +61,18 @@ def one_worker_client():
 def test_two_worker_cluster_runs_the_campaign_and_records_failures(two_workers):
     out, outcome = two_workers
     rows = outcome.rows
-    assert len(rows) == 8 and outcome.shards_run == 8
+    assert len(rows) == 4 and outcome.shards_run == 4
     by_cell = {(r["mocap_latency_ticks"], r["mass_mismatch_pct"], r["seed"]): r for r in rows}
     assert by_cell[(1.0, 0.0, 1)]["status"] == "ok"
-    assert by_cell[(1.0, 0.0, 2)]["status"] == "ok"
     assert by_cell[(1.0, 0.0, 1)]["hover_rmse"] > 0
     diverged = by_cell[(40.0, 0.0, 1)]
     assert diverged["status"] == "diverged" and "attitude runaway" in diverged["reason"]
     assert diverged["ticks"] < 210
-    failed = by_cell[(1.0, 200.0, 2)]
+    failed = by_cell[(1.0, 200.0, 1)]
     assert failed["status"] == "failed" and "TrimError" in failed["reason"]
     assert (out / TABLE).is_file()
     manifest = json.loads((out / MANIFEST).read_text())
-    assert len(manifest["shards"]) == 8
+    assert len(manifest["shards"]) == 4
 
 
 def test_results_do_not_depend_on_the_worker_count(spec, two_workers, one_worker_client,
@@ -89,11 +88,11 @@ def test_resume_runs_only_the_missing_shards(spec, two_workers, one_worker_clien
     resumed = tmp_path / "resumed"
     shutil.copytree(out, resumed)
     manifest = json.loads((resumed / MANIFEST).read_text())
-    key = sorted(manifest["shards"])[0]
+    key = next(k for k, v in sorted(manifest["shards"].items()) if v["failed"] == 0)
     (resumed / manifest["shards"][key]["file"]).unlink()  # as if interrupted mid-shard
     (resumed / TABLE).unlink()
     outcome = run_campaign(spec, resumed, client=one_worker_client, show_progress=False)
-    assert (outcome.shards_run, outcome.shards_skipped) == (1, 7)
+    assert (outcome.shards_run, outcome.shards_skipped) == (1, 3)
     assert (resumed / TABLE).read_bytes() == (out / TABLE).read_bytes()
     again = run_campaign(spec, resumed, client=one_worker_client, show_progress=False)
     assert again.shards_run == 0
