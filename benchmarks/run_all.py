@@ -125,6 +125,7 @@ def main() -> int:
     print("   " + script("src/stvtol_control/benchmarks/bench_control.py").replace("\n", "\n   "))
     print("   " + script("src/stvtol_mocap_bridge/benchmarks/bench_mocap.py").replace("\n",
                                                                                       "\n   "))
+    print("6. Monte Carlo campaigns\n   " + script("benchmarks/bench_campaign.py", *(["--quick"] if args.quick else [])).replace("\n", "\n   "))  # noqa: E501
     return 0
 
 
