@@ -49,13 +49,12 @@ def two_workers(spec, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def one_worker_client():
-    from distributed import Client, LocalCluster
+def one_worker_cluster():
+    from distributed import LocalCluster
 
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", host="127.0.0.1") as cluster, \
-            Client(cluster) as client:
-        yield client
+                      dashboard_address=":0", host="127.0.0.1") as cluster:
+        yield cluster
 
 
 def test_two_worker_cluster_runs_the_campaign_and_records_failures(two_workers):
@@ -75,15 +74,16 @@ def test_two_worker_cluster_runs_the_campaign_and_records_failures(two_workers):
     assert len(manifest["shards"]) == 4
 
 
-def test_results_do_not_depend_on_the_worker_count(spec, two_workers, one_worker_client,
+def test_results_do_not_depend_on_the_worker_count(spec, two_workers, one_worker_cluster,
                                                    tmp_path):
     out, _ = two_workers
-    outcome = run_campaign(spec, tmp_path / "one", client=one_worker_client,
+    # Through the scheduler address, as `stvtol-campaign run --scheduler tcp://…` does.
+    outcome = run_campaign(spec, tmp_path / "one", scheduler=one_worker_cluster.scheduler_address,
                            show_progress=False)
     assert outcome.table.read_bytes() == (out / TABLE).read_bytes()
 
 
-def test_resume_runs_only_the_missing_shards(spec, two_workers, one_worker_client, tmp_path):
+def test_resume_runs_only_the_missing_shards(spec, two_workers, one_worker_cluster, tmp_path):
     out, _ = two_workers
     resumed = tmp_path / "resumed"
     shutil.copytree(out, resumed)
@@ -91,8 +91,9 @@ def test_resume_runs_only_the_missing_shards(spec, two_workers, one_worker_clien
     key = next(k for k, v in sorted(manifest["shards"].items()) if v["failed"] == 0)
     (resumed / manifest["shards"][key]["file"]).unlink()  # as if interrupted mid-shard
     (resumed / TABLE).unlink()
-    outcome = run_campaign(spec, resumed, client=one_worker_client, show_progress=False)
+    scheduler = one_worker_cluster.scheduler_address
+    outcome = run_campaign(spec, resumed, scheduler=scheduler, show_progress=False)
     assert (outcome.shards_run, outcome.shards_skipped) == (1, 3)
     assert (resumed / TABLE).read_bytes() == (out / TABLE).read_bytes()
-    again = run_campaign(spec, resumed, client=one_worker_client, show_progress=False)
+    again = run_campaign(spec, resumed, scheduler=scheduler, show_progress=False)
     assert again.shards_run == 0
