@@ -322,13 +322,20 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
             if esmc and not (np.all(np.isfinite(estimate_msg[alive]))
                              and np.all(np.isfinite(disturbance_msg[alive]))):
                 raise RowsOutOfStepError("observer estimate not finite in a live row")
+            lateral: dict[str, Array] = {}
+            if setup.lateral_inputs == "always":
+                lateral = dict(quaternion=odom.quaternion, body_rates=odom.body_rates)
+            elif setup.lateral_inputs == "six_dof":
+                lateral = dict(quaternion=odom.quaternion, body_rates=gyro,
+                               lateral_position=np.stack([odom.position[:, 1],
+                                                          odom.velocity_ned[:, 1]], -1),
+                               lateral_setpoint=np.full(batch, target[1]))
             inputs = ControllerInputs(
                 setpoint=np.tile(target[[0, 2]], (batch, 1)), position=odom.position[:, [0, 2]],
                 velocity=odom.velocity_ned[:, [0, 2]], pitch=odom.pitch,
                 pitch_rate=odom.body_rates[:, 1] if esmc else gyro[:, 1],
                 estimate=estimate_msg if esmc else None,
-                disturbance=disturbance_msg if esmc else None,
-                quaternion=odom.quaternion, body_rates=odom.body_rates)
+                disturbance=disturbance_msg if esmc else None, **lateral)
             output = core.step(inputs)
             if not np.all(np.isfinite(output.command[alive])):
                 raise RowsOutOfStepError("non-finite command in a live row")

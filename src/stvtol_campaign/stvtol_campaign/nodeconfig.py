@@ -113,6 +113,10 @@ class LoopSetup:
     observer_schedule: OdomSchedule
     observer_odom_timeout_s: float
     controller: ControllerConfig
+    #: How the controller node feeds the roll/yaw hold: ``always`` (quaternion and body rates
+    #: of the odometry, older nodes), ``six_dof`` (6-DOF: gyro rates, lateral position and
+    #: target) or ``never`` (3-DOF with a model-aware node).
+    lateral_inputs: str
     controller_schedule: OdomSchedule
     controller_odom_timeout_s: float
     initial_setpoint: tuple[float, float, float]
@@ -187,6 +191,21 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
             use_rate_state=bool(observer["use_rate_state"]),
             actuator_model=bool(observer["actuator_model"]))
     c = controller
+    lateral_options: dict[str, Any] = {}
+    six_dof_controller = False
+    if "model" in c:
+        # Controller nodes with a ``model`` parameter send lateral commands only in 6-DOF,
+        # with their own roll/yaw and lateral-position gains (older ones always send them).
+        six_dof_controller = c["model"] == "6dof"
+        from stvtol_control.lateral import LateralPositionGains
+
+        lateral_options["lateral_position"] = LateralPositionGains(
+            c["lateral_position_loop"], c["k_y"], c["k_v"], c["k_iy"],
+            np.radians(c["lateral_tilt_limit_deg"]), model_params.gravity)
+        lateral = LateralGains(omega=c["lateral_omega"], damping=c["lateral_damping"],
+                               ki=c["lateral_ki"])
+    else:
+        lateral = LateralGains(omega=c["lateral_omega"])
     controller_config = ControllerConfig(
         law=c["law"], dt=dt,
         esmc=EsmcGains((c["lambda_pitch"], c["lambda_altitude"]),
@@ -195,11 +214,11 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
                        decoupling=c["decoupling"]),
         position=PositionLoopGains(c["k_x"], c["k_u"], c["k_i"], np.radians(c["tilt_limit_deg"]),
                                    model_params.gravity),
-        lateral=LateralGains(omega=c["lateral_omega"]),
+        lateral=lateral,
         limits=ActuatorLimits(model_params.servo_max_deflection, c["min_throttle"]),
         position_prefilter_omega=c["position_prefilter_omega"],
         pitch_prefilter_omega=c["pitch_prefilter_omega"],
-        actuator_model=c["actuator_model"])
+        actuator_model=c["actuator_model"], **lateral_options)
     times, points, interpolation = (), (), "linear"
     if setpoint["kind"] == "waypoints":
         times, points, interpolation = load_waypoints(setpoint["waypoint_file"])
@@ -249,6 +268,8 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
                            else OdomSchedule(0, 0)),
         observer_odom_timeout_s=float(observer["odom_timeout_s"]) if observer else 0.1,
         controller=controller_config,
+        lateral_inputs=("always" if "model" not in c else
+                        "six_dof" if six_dof_controller else "never"),
         controller_schedule=_odom_schedule(controller),
         controller_odom_timeout_s=float(controller["odom_timeout_s"]),
         initial_setpoint=tuple(float(x) for x in controller["initial_setpoint"]),
