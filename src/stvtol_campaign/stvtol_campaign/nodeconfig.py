@@ -280,11 +280,14 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
 
 def fawg_parts(values: dict[str, Any]) -> tuple[FanArrayGeometry, FanArraySettings]:
     """The FAWG node's geometry and settings from its parameter values."""
+    extra = {}
+    if "wall_azimuth_deg" in values:  # nodes that can turn the wall (crosswind studies)
+        extra["azimuth_deg"] = float(values["wall_azimuth_deg"])
     geometry = FanArrayGeometry(
         module_rows=values["module_rows"], module_cols=values["module_cols"],
         fans_per_module_rows=values["fans_per_module_rows"],
         fans_per_module_cols=values["fans_per_module_cols"], fan_pitch=values["fan_pitch"],
-        wall_center_ned=tuple(float(x) for x in values["wall_center_ned"]))
+        wall_center_ned=tuple(float(x) for x in values["wall_center_ned"]), **extra)
     settings = FanArraySettings(
         max_outlet_speed=values["max_outlet_speed"],
         spin_up_time_constant=values["spin_up_time_constant"],
