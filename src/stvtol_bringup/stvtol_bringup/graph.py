@@ -14,6 +14,7 @@ RUN_INFO = "/stvtol/run/info"
 GROUND_TRUTH = "/stvtol/ground_truth/odom"
 IMU = "/stvtol/imu"
 COMMAND = "/stvtol/actuators/command"
+PLANT_STATUS = "/stvtol/plant/status"
 
 Inputs = Callable[[Mapping[str, Any]], list[str]]
 
@@ -41,7 +42,15 @@ class NodeSpec:
     executable: str
     node_class: str  # "module:Class"
     inputs: Inputs  # parameters → the topics the node subscribes to
-    sim_time: bool = True  # use_sim_time (everything but the plant, which owns time)
+    #: When the runner sets ``use_sim_time``: "always", "realtime" (only in real-time mode) or
+    #: "never" (the plant, which owns time). In lockstep a node that ticks on message stamps
+    #: and never reads its node clock is left on system time: rclpy's TimeSource would
+    #: otherwise take every /clock message (one Python callback per tick in that process).
+    sim_time: str = "always"
+
+    def use_sim_time(self, realtime: bool) -> bool:
+        """Whether this node gets ``use_sim_time: true`` in the given timing mode."""
+        return self.sim_time == "always" or (self.sim_time == "realtime" and realtime)
 
 
 #: Start order: the recorder first (it must see tick 0), the plant last.
@@ -53,24 +62,25 @@ NODES: dict[str, NodeSpec] = {
                  lambda p: [RUN_INFO]),
         NodeSpec("setpoint", "stvtol_control", "setpoint",
                  "stvtol_control.setpoint_node:SetpointNode",
-                 lambda p: ["/clock"] if p.get("lockstep", True) else []),
+                 lambda p: ["/clock"] if p.get("lockstep", True) else [], sim_time="realtime"),
         NodeSpec("controller", "stvtol_control", "controller",
                  "stvtol_control.controller_node:ControllerNode",
                  lambda p: ["/stvtol/observer/state", "/stvtol/observer/disturbance", IMU,
-                            _odom(p), "/stvtol/setpoint"]),
+                            _odom(p), "/stvtol/setpoint"], sim_time="realtime"),
         NodeSpec("observer", "stvtol_control", "observer",
                  "stvtol_control.observer_node:ObserverNode",
-                 lambda p: [IMU, _odom(p), COMMAND]),
+                 lambda p: [IMU, _odom(p), COMMAND], sim_time="realtime"),
         NodeSpec("bridge", "stvtol_mocap_bridge", "bridge",
                  "stvtol_mocap_bridge.bridge_node:MocapBridgeNode", _bridge_inputs),
         NodeSpec("mocap_emulator", "stvtol_mocap_bridge", "mocap_emulator",
-                 "stvtol_mocap_bridge.emulator_node:MocapEmulatorNode", lambda p: [GROUND_TRUTH]),
+                 "stvtol_mocap_bridge.emulator_node:MocapEmulatorNode", lambda p: [GROUND_TRUTH],
+                 sim_time="realtime"),
         NodeSpec("dryden", "stvtol_wind", "dryden", "stvtol_wind.dryden_node:DrydenNode",
                  lambda p: [GROUND_TRUTH]),
         NodeSpec("fawg", "stvtol_wind", "fawg", "stvtol_wind.fawg_node:FawgNode",
                  lambda p: [GROUND_TRUTH]),
         NodeSpec("plant", "stvtol_dynamics", "plant", "stvtol_dynamics.plant_node:PlantNode",
-                 _plant_inputs, sim_time=False),
+                 _plant_inputs, sim_time="never"),
     )
 }
 
@@ -90,11 +100,9 @@ def expected_subscriptions(parameters: Mapping[str, Mapping[str, Any]]) -> set[t
     return pairs
 
 
-def plant_reader_counts(parameters: Mapping[str, Mapping[str, Any]],
-                        extra_clock_readers: int = 1) -> dict[str, int]:
+def plant_reader_counts(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, int]:
     """How many matched readers each plant output must have before tick 0 (the plant checks
     its own publishers' matches, which — unlike the graph view — proves delivery)."""
     pairs = expected_subscriptions(parameters)
     counts = {topic: sum(1 for t, _ in pairs if t == topic) for topic in PLANT_OUTPUTS}
-    counts["/clock"] += extra_clock_readers  # the runner's progress bar
     return {topic: count for topic, count in counts.items() if count}

@@ -230,7 +230,9 @@ def supervise(
             now = time.monotonic()
             if not runner.released:
                 missing = runner.missing()
-                if not missing:
+                if not missing and (incompatible := runner.incompatible()):
+                    outcome = RunOutcome(1, f"graph cannot run: {'; '.join(incompatible[:6])}")
+                elif not missing:
                     runner.release()
                     if run_timeout_s is not None:
                         deadline = now + run_timeout_s

@@ -19,7 +19,6 @@ from typing import Any
 
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -34,6 +33,7 @@ from stvtol_bringup.playback import (
 )
 from stvtol_bringup.ros_types import import_message_type
 from stvtol_common.entry import RunFinished, run_node
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
 from stvtol_common.qos import LOCKSTEP_DEPTH, lockstep_qos
 from stvtol_common.timing import nanoseconds_to_stamp
@@ -66,7 +66,7 @@ SPECS = (
 )
 
 
-class Player(Node):
+class Player(StvtolNode):
     """Bag player; ``done`` becomes True after the last message when not looping."""
 
     def __init__(self, **kwargs: Any) -> None:

@@ -25,7 +25,6 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
@@ -41,6 +40,7 @@ from stvtol_bringup.contract import (
 from stvtol_bringup.msgdefs import MessageDefinitions, UnknownMessageType
 from stvtol_bringup.ros_types import import_message_type
 from stvtol_common.entry import EXIT_INTERRUPTED, EXIT_OK, run_node
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
 from stvtol_common.qos import LOCKSTEP_DEPTH, latched_qos, lockstep_qos
 
@@ -92,7 +92,7 @@ def _policy_name(value: Any) -> str:
     return getattr(value, "name", str(value)).lower()
 
 
-class Recorder(Node):
+class Recorder(StvtolNode):
     """Raw bag recorder; call :meth:`close` (run_node does) to finish the bag."""
 
     def __init__(self, **kwargs: Any) -> None:

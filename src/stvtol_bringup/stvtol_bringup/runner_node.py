@@ -6,9 +6,11 @@ recorder subscribes to every recorded topic that has a publisher, and the set of
 subscriber) pairs has been stable for ``settle_s`` (2 s: the graph view can run ahead of the
 DDS endpoint matching on a loaded machine, and a publisher that has not matched its reader yet
 would lose tick 0; the plant's own outputs are checked on matched readers) — then publishes
-the run info
-(transient local). The plant, started with ``wait_for_run_info``, emits tick 0 only then, so
-no node misses a tick. Progress (sim time from ``/clock``, real-time factor) is drawn with tqdm.
+the run info (transient local). The plant, started with ``wait_for_run_info``, emits tick 0
+only then, so no node misses a tick. Before the release every publisher/subscription pair is
+checked for QoS compatibility (the nodes carry no QoS event handlers, see
+:mod:`stvtol_common.node`). Progress (sim time from the plant's status, real-time factor) is
+drawn with tqdm.
 """
 
 from __future__ import annotations
@@ -18,19 +20,19 @@ from collections.abc import Mapping
 from typing import Any
 
 import yaml
-from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import QoSCompatibility, qos_check_compatible
 from std_msgs.msg import String
 from tqdm import tqdm
 
 from stvtol_bringup.contract import DEFAULT_PREFIXES, wanted
-from stvtol_bringup.graph import RUN_INFO, expected_subscriptions
-from stvtol_common.qos import latched_qos
+from stvtol_bringup.graph import PLANT_STATUS, RUN_INFO, expected_subscriptions
+from stvtol_common.node import StvtolNode
+from stvtol_common.qos import latched_qos, lockstep_qos
 from stvtol_common.timing import stamp_to_seconds
 
 
-class RunnerNode(Node):
+class RunnerNode(StvtolNode):
     """Gate, run info and progress bar for one run."""
 
     def __init__(self, parameters: Mapping[str, Mapping[str, Any]], run_info: dict,
@@ -51,8 +53,10 @@ class RunnerNode(Node):
         self.bar = tqdm(total=round(duration_s, 3), unit="sim s", disable=not show_progress,
                         bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}{postfix}]",
                         dynamic_ncols=True, mininterval=0.25)
-        self.create_subscription(Clock, "/clock", self._on_clock,
-                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        # Progress from the plant's status (every status_period_s of sim time, and at the end),
+        # not from /clock: one message per sim second instead of one per tick.
+        self.create_subscription(DiagnosticArray, PLANT_STATUS, self._on_plant_status,
+                                 lockstep_qos(100))
 
     # -- start gate ------------------------------------------------------------------------
     def missing(self) -> list[str]:
@@ -80,6 +84,23 @@ class RunnerNode(Node):
             missing.append("graph still changing")
         return missing
 
+    def incompatible(self) -> list[str]:
+        """Publisher/subscription pairs whose QoS can never match, named (empty when none).
+
+        The nodes create their endpoints without rclpy's default QoS event handlers
+        (:mod:`stvtol_common.node`), so the gate checks every pair once before tick 0.
+        """
+        problems = []
+        for topic, _types in self.get_topic_names_and_types():
+            readers = self.get_subscriptions_info_by_topic(topic)
+            for writer in self.get_publishers_info_by_topic(topic):
+                for reader in readers:
+                    check = qos_check_compatible(writer.qos_profile, reader.qos_profile)
+                    if check[0] == QoSCompatibility.ERROR:
+                        problems.append(f"{topic}: '{reader.node_name}' cannot receive from "
+                                        f"'{writer.node_name}' (QoS: {check[1]})")
+        return problems
+
     def release(self) -> None:
         """Publish the run info: the plant starts."""
         self.info_pub.publish(String(data=self.run_info_text))
@@ -87,8 +108,8 @@ class RunnerNode(Node):
         self.wall_start = time.monotonic()
 
     # -- progress --------------------------------------------------------------------------
-    def _on_clock(self, message: Clock) -> None:
-        self.sim_time = stamp_to_seconds(message.clock)
+    def _on_plant_status(self, message: DiagnosticArray) -> None:
+        self.sim_time = max(self.sim_time, stamp_to_seconds(message.header.stamp))
         if self.wall_start is None:
             return
         shown = round(min(self.sim_time, self.duration_s), 3)

@@ -36,6 +36,8 @@ TOP_LEVEL_KEYS = {"scenario", "description", "duration_s", "control_rate_hz", "c
                   "observer", "seeds", "nodes"}
 #: The plant's start timeout [s]; longer than the runner's gate so the runner reports first.
 PLANT_START_TIMEOUT_S = 300.0
+#: Wall time [s] the observer and controller wait for a lockstep tick's odometry / command.
+LOCKSTEP_WAIT_TIMEOUT_S = 2.0
 #: Seed offsets so that each random source of a run has its own stream (documented).
 SEED_OFFSETS = {"plant": 0, "dryden": 1000, "fawg": 2000, "mocap_emulator": 3000}
 
@@ -210,7 +212,7 @@ def plan_run(
         if name not in scenario.nodes:
             continue
         parameters = dict(scenario.nodes[name])
-        if NODES[name].sim_time:
+        if NODES[name].use_sim_time(realtime):
             parameters["use_sim_time"] = True
         if name in SEED_OFFSETS:
             parameters["seed"] = seed + SEED_OFFSETS[name]
@@ -226,6 +228,13 @@ def plan_run(
             parameters["lockstep"] = lockstep
         if name in ("observer", "controller", "mocap_emulator"):
             parameters["control_rate_hz"] = scenario.control_rate_hz
+        if name in ("observer", "controller") and lockstep:
+            # In a lockstep graph every expected input is produced; the node defaults (0.2 s)
+            # expire on a loaded 2-core machine and make a run depend on the load. The plant
+            # still ends a stalled run (input_timeout_s 5 s) and the runner names a dead node.
+            parameters.setdefault("odom_wait_timeout_s", LOCKSTEP_WAIT_TIMEOUT_S)
+            if name == "observer":
+                parameters.setdefault("command_wait_timeout_s", LOCKSTEP_WAIT_TIMEOUT_S)
         if name in ("observer", "controller", "bridge") and "mocap_emulator" in scenario.nodes:
             # Consumers of /stvtol/odom must know when a mocap sample belongs to a tick.
             mocap = scenario.nodes["mocap_emulator"]

@@ -27,12 +27,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
@@ -53,7 +53,7 @@ from stvtol_control.messages import (
 )
 from stvtol_control.model import ChannelModel
 from stvtol_control.position_loop import PositionLoopGains
-from stvtol_control.tick_gate import OdomSchedule
+from stvtol_control.tick_gate import TIMEOUT_POLL_S, OdomSchedule
 from stvtol_dynamics.parameters import load_vehicle_parameters
 
 LOG_THROTTLE_S = 2.0
@@ -109,7 +109,7 @@ PARAMETERS = (
 )
 
 
-class ControllerNode(Node):
+class ControllerNode(StvtolNode):
     """See the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -169,7 +169,8 @@ class ControllerNode(Node):
                                                    reliable)
         self.status_pub = self.create_publisher(DiagnosticArray, "/stvtol/controller/status",
                                                 reliable)
-        self.create_timer(0.01, self._process, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(TIMEOUT_POLL_S, self._process,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"controller ready: law {self.core.law}, PID gains "
                                f"{self.core_config.pid_gains}")
 

@@ -22,12 +22,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
@@ -41,7 +41,7 @@ from stvtol_control.messages import (
 )
 from stvtol_control.model import ChannelModel
 from stvtol_control.observers import OBSERVER_KINDS, Observer, ObserverConfig, make_observer
-from stvtol_control.tick_gate import OdomSchedule
+from stvtol_control.tick_gate import TIMEOUT_POLL_S, OdomSchedule
 from stvtol_dynamics.parameters import load_vehicle_parameters
 
 LOG_THROTTLE_S = 2.0
@@ -76,7 +76,7 @@ PARAMETERS = (
 )
 
 
-class ObserverNode(Node):
+class ObserverNode(StvtolNode):
     """See the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -114,7 +114,8 @@ class ObserverNode(Node):
                                                      "/stvtol/observer/disturbance", reliable)
         self.status_pub = self.create_publisher(DiagnosticArray, "/stvtol/observer/status",
                                                 reliable)
-        self.create_timer(0.01, self._process, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(TIMEOUT_POLL_S, self._process,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"observer ready: {self.observer.kind} ω_o={cfg['omega_o']:g} "
                                f"rad/s, ρ={self.observer.spectral_radius:.4f} at "
                                f"{cfg['control_rate_hz']:g} Hz")

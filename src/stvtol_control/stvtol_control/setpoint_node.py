@@ -12,12 +12,12 @@ from collections.abc import Sequence
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMessage
 
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos
 from stvtol_common.timing import stamp_to_seconds
@@ -39,7 +39,7 @@ PARAMETERS = (
 )
 
 
-class SetpointNode(Node):
+class SetpointNode(StvtolNode):
     """See the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:

@@ -12,6 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: Wall-time period [s] at which a lockstep node re-checks the wait timeouts of a tick it holds
+#: (``odom_wait_timeout_s`` 0.2 s, ``command_wait_timeout_s`` 0.5 s: 50 ms is their resolution).
+#: Ticks are processed when their last input arrives; this poll only ends waits. Every poll
+#: costs a full executor wait cycle, so it is not faster than it needs to be.
+TIMEOUT_POLL_S = 0.05
+
 
 @dataclass(frozen=True)
 class OdomSchedule:

@@ -38,7 +38,6 @@ from geometry_msgs.msg import AccelStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import Imu, JointState
@@ -47,6 +46,7 @@ from std_msgs.msg import Header, String
 from stvtol_common.entry import EXIT_FAILURE, RunFinished, run_node
 from stvtol_common.frames import BASE_LINK_FRD, HOVER_PITCH, MAP_NED
 from stvtol_common.lockstep import TickMailbox
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import latched_qos, lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock
@@ -136,7 +136,7 @@ def _parse_subscriber_requirements(entries: Sequence[str]) -> dict[str, int]:
     return requirements
 
 
-class PlantNode(Node):
+class PlantNode(StvtolNode):
     """The simulated vehicle; see the module docstring for the protocol."""
 
     def __init__(self, **kwargs: object) -> None:

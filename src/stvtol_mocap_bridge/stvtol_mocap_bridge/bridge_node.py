@@ -23,13 +23,13 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from stvtol_common.entry import run_node
 from stvtol_common.frames import BASE_LINK_FRD, MAP_NED
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import nanoseconds_to_stamp, stamp_to_nanoseconds
@@ -132,7 +132,7 @@ def _covariance36(matrix: Sequence[Sequence[float]]) -> list[float]:
     return [float(v) for row in matrix for v in row]
 
 
-class MocapBridgeNode(Node):
+class MocapBridgeNode(StvtolNode):
     """Mocap pose bridge (module docstring). ``kwargs`` go to ``rclpy.node.Node``."""
 
     def __init__(self, **kwargs: Any) -> None:

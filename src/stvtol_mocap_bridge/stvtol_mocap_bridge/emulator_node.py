@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from stvtol_common.entry import run_node
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import TickClock, nanoseconds_to_stamp, stamp_to_nanoseconds
@@ -71,7 +71,7 @@ EMULATOR_PARAMS: tuple[ParamSpec, ...] = (
 )
 
 
-class MocapEmulatorNode(Node):
+class MocapEmulatorNode(StvtolNode):
     """Mocap emulator (module docstring). ``kwargs`` go to ``rclpy.node.Node``."""
 
     def __init__(self, **kwargs: Any) -> None:

@@ -29,11 +29,11 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import NANOSECONDS_PER_SECOND, stamp_to_nanoseconds
@@ -94,7 +94,7 @@ def _lumped_parameters(values: Mapping[str, Any]) -> LumpedDrydenParameters:
     return LumpedDrydenParameters(**{key: values[key] for key in LUMPED_KEYS})
 
 
-class DrydenNode(Node):
+class DrydenNode(StvtolNode):
     """The ``dryden`` node (see the module docstring); ``**kwargs`` go to ``Node``."""
 
     def __init__(self, **kwargs: Any) -> None:

@@ -30,12 +30,12 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension, MultiArrayLayout
 from std_srvs.srv import Trigger
 
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import stamp_to_nanoseconds
@@ -89,7 +89,7 @@ SPECS: tuple[ParamSpec, ...] = (
 FAULTS = ("invalid_state", "duplicate_tick", "out_of_order_tick", "missing_state")
 
 
-class FawgNode(Node):
+class FawgNode(StvtolNode):
     """The ``fawg`` node (see the module docstring); ``**kwargs`` go to ``Node``."""
 
     def __init__(self, **kwargs: Any) -> None:
