@@ -6,7 +6,9 @@ One :meth:`FlightController.step` per tick (DESIGN.md §8):
 2. the shared horizontal loop gives θ_d, which the pitch prefilter turns into (θ_r, q_r, q̇_r);
 3. ``law`` = ``esmc``: ESMC on the observer estimate x̂ and d̂; ``pid``: the PID cascade on the
    measurement (θ, q from the gyro, z, w), both with B evaluated where the vehicle is;
-4. roll/yaw hold (6-DOF only, when an attitude quaternion is given);
+4. roll/yaw hold (6-DOF only, when an attitude quaternion is given): φ_r = 0 and ψ_r = 0, or
+   ψ_r from the lateral position loop when the lateral position (y, v_y) is given too
+   (:mod:`stvtol_control.lateral`);
 5. allocation with saturation that protects the longitudinal channel.
 
 The horizontal pair (x, u) always comes from the measurement, for both laws, so the outer loop
@@ -27,6 +29,8 @@ from stvtol_control.esmc import ESMC, EsmcGains
 from stvtol_control.lateral import (
     LateralGains,
     LateralPID,
+    LateralPositionGains,
+    LateralPositionLoop,
     hover_lateral_input_gains,
     roll_yaw_errors,
 )
@@ -50,6 +54,8 @@ class ControllerConfig:
     pid: PidGains | None = None
     position: PositionLoopGains = field(default_factory=PositionLoopGains)
     lateral: LateralGains = field(default_factory=LateralGains)
+    #: The y loop (6-DOF; used only when the inputs carry ``lateral_position``).
+    lateral_position: LateralPositionGains = field(default_factory=LateralPositionGains)
     limits: ActuatorLimits = field(default_factory=ActuatorLimits)
     position_prefilter_omega: float = 4.0  # [rad/s] for x and z
     pitch_prefilter_omega: float = 15.0  # [rad/s]
@@ -75,7 +81,9 @@ class ControllerInputs:
     ``position`` (x, z) [m] and ``velocity`` (u, w) [m/s] NED, ``pitch`` θ [rad] and
     ``pitch_rate`` q [rad/s] are the measurement; ``estimate`` (θ̂, ẑ, q̂, ŵ) and
     ``disturbance`` (d̂_q, d̂_w) come from the observer (ESMC only); ``quaternion`` (x, y, z, w)
-    and ``body_rates`` (p, q, r) enable the roll/yaw hold.
+    and ``body_rates`` (p, q, r) [rad/s] enable the roll/yaw hold; ``lateral_position``
+    (y [m], v_y [m/s], NED, measured) with ``lateral_setpoint`` y_d [m] (default 0) add the
+    lateral position loop (ψ_r ≠ 0).
     """
 
     setpoint: ArrayLike
@@ -87,17 +95,23 @@ class ControllerInputs:
     disturbance: ArrayLike | None = None
     quaternion: ArrayLike | None = None
     body_rates: ArrayLike | None = None
+    lateral_position: ArrayLike | None = None
+    lateral_setpoint: ArrayLike | None = None
 
 
 @dataclass(frozen=True)
 class ControllerOutput:
-    """Command [δ_L, δ_R, σ_L, σ_R], reference (x_r, z_r, u_r, w_r, θ_r, q_r), s, saturation."""
+    """Command [δ_L, δ_R, σ_L, σ_R], reference (x_r, z_r, u_r, w_r, θ_r, q_r), s, saturation;
+    ``lateral_reference`` (y_d [m], φ_r, ψ_r [rad]) when the roll/yaw hold ran, else None."""
 
     command: Array
     reference: Array
     sliding: Array
     saturated: Array
     longitudinal_unsaturated: Array
+    lateral_reference: Array | None = None
+    #: (..., 2) bool: δ_roll, Δσ_yaw were cut by the allocation (longitudinal priority).
+    lateral_limited: Array | None = None
 
 
 class FlightController:
@@ -117,6 +131,7 @@ class FlightController:
         self.lateral = LateralPID(config.lateral,
                                   hover_lateral_input_gains(model.params, trim.throttle),
                                   self.batch_shape)
+        self.lateral_position = LateralPositionLoop(config.lateral_position, self.batch_shape)
         zeros2 = np.zeros(self.batch_shape + (2,))
         self.position_filter = SecondOrderPrefilter(
             np.full(self.batch_shape + (2,), config.position_prefilter_omega), config.dt, zeros2)
@@ -146,6 +161,7 @@ class FlightController:
                                  if gains.k_i > 0 else 0.0)
         self.pid.reset(0.0)
         self.lateral.integral = np.zeros(shape + (2,))
+        self.lateral_position.reset(0.0)
         if command is not None:
             self.last_command = np.broadcast_to(np.asarray(command, float), shape + (4,)).copy()
             c = self.last_command
@@ -221,11 +237,21 @@ class FlightController:
             u_lon = self.pid.control(measured_x1, measured_x2, x1_ref, x2_ref, gain, dt,
                                      integrate)
             sliding = lam * (measured_x1 - x1_ref) + (measured_x2 - x2_ref)
-        lateral = None
+        lateral = lateral_reference = None
         if inputs.quaternion is not None and inputs.body_rates is not None:
             angles = roll_yaw_errors(inputs.quaternion)
             rates = np.asarray(inputs.body_rates, float)[..., [0, 2]]
-            lateral = self.lateral.control(angles, rates, dt, integrate)
+            y_d = np.zeros(angles.shape[:-1])
+            yaw_r = np.zeros(angles.shape[:-1])
+            if inputs.lateral_position is not None:
+                lateral_position = np.asarray(inputs.lateral_position, float)
+                if inputs.lateral_setpoint is not None:
+                    y_d = np.broadcast_to(np.asarray(inputs.lateral_setpoint, float), y_d.shape)
+                yaw_r = self.lateral_position.step(lateral_position[..., 0],
+                                                   lateral_position[..., 1], y_d, dt, integrate)
+            errors = angles - np.stack([np.zeros_like(yaw_r), yaw_r], axis=-1)
+            lateral = self.lateral.control(errors, rates, dt, integrate)
+            lateral_reference = np.stack([y_d, np.zeros_like(yaw_r), yaw_r], axis=-1)
         allocation = allocate(u_lon, lateral, cfg.limits)
         if self.law == "pid":
             self.pid.note_saturation(u_lon, allocation.longitudinal)
@@ -235,4 +261,4 @@ class FlightController:
         reference = np.stack([pos_r[..., 0], pos_r[..., 1], vel_r[..., 0], vel_r[..., 1],
                               theta_r, q_r], axis=-1)
         return ControllerOutput(allocation.command, reference, sliding, allocation.saturated,
-                                u_lon)
+                                u_lon, lateral_reference, allocation.lateral_limited)

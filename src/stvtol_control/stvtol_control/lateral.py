@@ -6,7 +6,18 @@ components. Roll comes from opposite deflections (δ_roll), yaw from differentia
 (Δσ_yaw); the PD+I laws act through the nominal input gains at hover
 
     b_roll = 2 l_y T₀ / I_xx   (∂ṗ/∂δ_roll),   b_yaw = 2 l_y T_max / I_zz  (∂ṙ/∂Δσ_yaw),
-    δ_roll = −(ω² φ + 2ζω p + k_i ∫φ)/b_roll,  Δσ_yaw = −(ω² ψ + 2ζω r + k_i ∫ψ)/b_yaw .
+    δ_roll = −(ω² e_φ + 2ζω p + k_i ∫e_φ)/b_roll,  Δσ_yaw = −(ω² e_ψ + 2ζω r + k_i ∫e_ψ)/b_yaw
+
+with e = (φ − φ_r, ψ − ψ_r). DESIGN §8 holds both at zero (φ_r = ψ_r = 0). At hover the nose
+(body x) is vertical, so φ turns the belly (the heading the wind meets) and ψ tilts the thrust
+axis sideways: a rotation ψ about body z moves the nose toward +y (nose_y = sin ψ).
+
+**Lateral position loop (extension; DESIGN §8 is silent on y).** Holding ψ = 0 leaves the
+vehicle nothing to push against a side force, so in a crosswind it drifts downwind without
+bound. :class:`LateralPositionLoop` mirrors the horizontal x loop (same gains, same
+anti-windup): ψ_r = sat((k_y e_y + k_v e_v + k_i ∫e_y)/g, tilt_limit) with e_y = y_d − y,
+e_v = −v_y [m, m/s]. It is on by default in the 6-DOF controller and can be switched off
+(``lateral_position_loop: false``), which gives the DESIGN's literal "hold zero".
 """
 
 from __future__ import annotations
@@ -18,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from stvtol_common.frames import pitch_to_quaternion, quaternion_to_pitch
+from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
 
 Array = NDArray[np.float64]
 
@@ -74,7 +86,8 @@ class LateralPID:
 
     def control(self, angles: ArrayLike, rates: ArrayLike, dt: float,
                 integrate: bool = True) -> Array:
-        """(δ_roll, Δσ_yaw) before the allocation's headroom limits."""
+        """(δ_roll, Δσ_yaw) [rad, throttle] before the allocation's headroom limits, for the
+        attitude errors (e_φ, e_ψ) [rad] and body rates (p, r) [rad/s]."""
         g = self.gains
         angles = np.asarray(angles, float)
         if integrate:
@@ -82,3 +95,61 @@ class LateralPID:
         demand = (g.omega**2 * angles + 2.0 * g.damping * g.omega * np.asarray(rates, float)
                   + g.ki * self.integral)
         return -demand / self.input_gains
+
+
+def attitude_with_roll_yaw(pitch: ArrayLike, roll: ArrayLike, yaw: ArrayLike) -> Array:
+    """Quaternion(s) (x, y, z, w) of R_y(θ)·Exp(φ e_x + ψ e_z) (θ, φ, ψ in rad); pure pitch
+    when φ = ψ = 0. :func:`roll_yaw_errors` inverts it exactly when φ = 0 or ψ = 0 (the
+    controller's reference has φ_r = 0); with both non-zero the nose tilts out of the pitch
+    plane by (1 − cos|v|)φψ/|v|² and the split differs at second order."""
+    pitch = np.asarray(pitch, float)
+    roll, yaw = np.broadcast_arrays(np.asarray(roll, float), np.asarray(yaw, float))
+    shape = np.broadcast_shapes(pitch.shape, roll.shape)
+    rotvec = np.zeros(shape + (3,))
+    rotvec[..., 0], rotvec[..., 2] = roll, yaw
+    base = Rotation.from_quat(pitch_to_quaternion(np.broadcast_to(pitch, shape)).reshape(-1, 4))
+    return (base * Rotation.from_rotvec(rotvec.reshape(-1, 3))).as_quat().reshape(shape + (4,))
+
+
+@dataclass(frozen=True)
+class LateralPositionGains:
+    """y loop: k_y [1/s²], k_v [1/s], k_i [1/s³], sideways tilt limit [rad], g [m/s²];
+    ``enabled`` False holds ψ_r = 0 (DESIGN §8 literally). Defaults = the x loop's gains."""
+
+    enabled: bool = True
+    k_y: float = 1.0
+    k_v: float = 1.6
+    k_i: float = 0.25
+    tilt_limit: float = np.radians(30.0)
+    gravity: float = 9.81
+
+    def as_position_gains(self) -> PositionLoopGains:
+        """The same gains in the x loop's container (which validates them)."""
+        return PositionLoopGains(self.k_y, self.k_v, self.k_i, self.tilt_limit, self.gravity)
+
+
+class LateralPositionLoop:
+    """Batch y loop: (y, v_y, y_d) → ψ_r [rad] (see the module docstring)."""
+
+    def __init__(self, gains: LateralPositionGains, batch_shape: tuple[int, ...] = ()) -> None:
+        self.gains = gains
+        # The x loop with θ₀ = 0 returns −sat(·); ψ_r is +sat(·) (nose toward +y pushes +y).
+        self.loop = HorizontalPositionLoop(gains.as_position_gains(), 0.0, batch_shape)
+
+    @property
+    def integral(self) -> Array:
+        """∫e_y [m·s]."""
+        return self.loop.integral
+
+    def reset(self, integral: ArrayLike = 0.0) -> None:
+        """Set ∫e_y [m·s]."""
+        self.loop.reset(integral)
+
+    def step(self, y: ArrayLike, v: ArrayLike, y_ref: ArrayLike, dt: float,
+             integrate: bool = True) -> Array:
+        """ψ_r [rad]; 0 when the loop is disabled."""
+        y = np.asarray(y, float)
+        if not self.gains.enabled:
+            return np.zeros(np.broadcast_shapes(y.shape, self.loop.integral.shape))
+        negative, _ = self.loop.step(y, v, y_ref, 0.0, dt, integrate)
+        return -negative
