@@ -15,6 +15,8 @@ Assumptions and constants:
   outlet speed (ripple ≈ ±4 % at the outlet plane, vanishing downstream).
 * k = 0.11 default: the measured round-jet half-velocity spread dr½/dx ≈ 0.094 (Pope,
   *Turbulent Flows*, §5.1) divided by √ln 2 for the 1/e width b.
+* A wall turned by ``geometry.azimuth_deg`` (crosswind studies) is handled by evaluating the
+  point in the wall frame and rotating the wind back (:class:`FanArrayGeometry`).
 * Outside the jet (r_i > 3b for every fan, where the Gaussian is < 2·10⁻⁸) and behind the
   wall (d < 0) the air is calm: exactly 0.
 """
@@ -56,7 +58,7 @@ class FanJetFlow:
     def wind_at(self, positions_ned: ArrayLike, outlet_speeds: ArrayLike) -> NDArray[np.float64]:
         """Wind velocity (NED, [m/s]) at ``positions_ned`` (batch + (3,)) for per-fan outlet
         speeds (batch + (R, C), broadcastable), shape batch + (3,)."""
-        positions = np.asarray(positions_ned, dtype=float)
+        positions = self.geometry.to_wall_frame(np.asarray(positions_ned, dtype=float))
         batch_shape = positions.shape[:-1]
         speeds = np.broadcast_to(
             np.asarray(outlet_speeds, dtype=float),
@@ -73,4 +75,4 @@ class FanJetFlow:
         magnitude = np.where(distance >= 0.0, np.sqrt(momentum), 0.0)
         wind = np.zeros(batch_shape + (3,))
         wind[..., 0] = -magnitude
-        return wind
+        return self.geometry.from_wall_frame(wind)

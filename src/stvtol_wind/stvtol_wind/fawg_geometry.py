@@ -11,6 +11,14 @@ eastwards (+y). Fan centre:
 with (x_wall, y_c, z_c) = ``wall_center_ned``. Row-major arrays of shape (R, C) follow this
 order everywhere (profile duties, fan speeds, ``/fawg/fan_command``).
 
+**Wall azimuth (crosswind studies).** ``azimuth_deg`` = β turns the whole wall about the
+vertical axis through the NED origin: positions above are in the *wall frame*, and a NED point
+p is seen by the flow model at R_z(−β)p, its wind rotated back by R_z(β). β is the azimuth the
+wind comes FROM (clockwise from north, as the Dryden node's ``mean_wind_from_direction``): at
+β = 30° the wall stands 30° east of north of the origin and blows toward 210°; a vehicle
+hovering at the origin with its belly north then meets the wind 30° off its heading. β = 0 is
+the unrotated wall (bit-identical to before).
+
 Assumed defaults (the paper gives none): 4 × 4 modules of 3 × 3 fans, p = 0.10 m (a 1.2 m ×
 1.2 m wall), centred 1.5 m north of the origin at 1.0 m height (z = −1.0 m).
 """
@@ -35,6 +43,7 @@ class FanArrayGeometry:
     fans_per_module_cols: int = 3
     fan_pitch: float = 0.10
     wall_center_ned: tuple[float, float, float] = (1.5, 0.0, -1.0)
+    azimuth_deg: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("module_rows", "module_cols", "fans_per_module_rows", "fans_per_module_cols"):
@@ -46,6 +55,29 @@ class FanArrayGeometry:
             raise ValueError(f"wall_center_ned = {self.wall_center_ned!r} must have 3 elements")
         for axis, value in zip("xyz", self.wall_center_ned, strict=True):
             finite(f"wall_center_ned.{axis}", value)
+        finite("azimuth_deg", self.azimuth_deg)
+        if not -360.0 <= self.azimuth_deg <= 360.0:
+            raise ValueError(f"azimuth_deg = {self.azimuth_deg!r} must be in [-360, 360]")
+
+    def to_wall_frame(self, positions_ned: NDArray[np.float64]) -> NDArray[np.float64]:
+        """NED positions (..., 3) in the wall frame R_z(−β)p (the input itself when β = 0)."""
+        if self.azimuth_deg == 0.0:
+            return positions_ned
+        c, s = np.cos(np.radians(self.azimuth_deg)), np.sin(np.radians(self.azimuth_deg))
+        out = np.array(positions_ned, dtype=float, copy=True)
+        out[..., 0] = c * positions_ned[..., 0] + s * positions_ned[..., 1]
+        out[..., 1] = -s * positions_ned[..., 0] + c * positions_ned[..., 1]
+        return out
+
+    def from_wall_frame(self, vectors: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Wall-frame vectors (..., 3) in NED, R_z(β)v (unchanged when β = 0)."""
+        if self.azimuth_deg == 0.0:
+            return vectors
+        c, s = np.cos(np.radians(self.azimuth_deg)), np.sin(np.radians(self.azimuth_deg))
+        out = np.array(vectors, dtype=float, copy=True)
+        out[..., 0] = c * vectors[..., 0] - s * vectors[..., 1]
+        out[..., 1] = s * vectors[..., 0] + c * vectors[..., 1]
+        return out
 
     @property
     def rows(self) -> int:
