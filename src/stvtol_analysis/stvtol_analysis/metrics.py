@@ -6,6 +6,8 @@
   defined for k ≥ W−1; its scalar summary is the mean of s_k (the paper's "moving-average RMSE").
 * Hover, with e(t) = ‖p(t) − p_target‖ [m]: total error ∫e dt (trapezoidal rule) [m·s], RMSE
   √(mean e_k²) [m], maximum deviation max e_k [m].
+* Lateral (6-DOF): RMSE of φ, ψ (wrapped) and Y against their references (``track_phi``,
+  ``track_psi``, ``track_Y``) and the largest |Y − Y_r| (``lateral_max_Y``) [rad, m].
 * Percentage reduction of a candidate against a baseline: 100·(b − c)/b.
 * Spread over seeds: mean and sample standard deviation (ddof = 1; NaN for a single run).
 """
@@ -16,9 +18,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import trapezoid
 
-from stvtol_analysis.signals import DISTURBANCES, STATES, RunSignals
+from stvtol_analysis.signals import DISTURBANCES, LATERAL, STATES, RunSignals
 
-ANGLES = frozenset({"theta"})
+ANGLES = frozenset({"theta", "phi", "psi"})
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
@@ -118,6 +120,18 @@ def run_metrics(signals: RunSignals, t_start_s: float = 0.0, window_s: float = 1
             out[f"swrmse_{key}"] = float(np.mean(finite)) if finite.size else float("nan")
         else:
             out[f"est_{key}"] = out[f"swrmse_{key}"] = float("nan")
+    for key in LATERAL:
+        if signals.lateral_truth and signals.lateral_reference:
+            out[f"track_{key}"] = rmse(_error(signals.lateral_truth[key][keep],
+                                              signals.lateral_reference[key][keep], key))
+        else:
+            out[f"track_{key}"] = float("nan")
+    if signals.lateral_truth and signals.lateral_reference:
+        offset = np.abs(signals.lateral_truth["Y"][keep] - signals.lateral_reference["Y"][keep])
+        finite = offset[np.isfinite(offset)]
+        out["lateral_max_Y"] = float(np.max(finite)) if finite.size else float("nan")
+    else:
+        out["lateral_max_Y"] = float("nan")
     if signals.target is not None and signals.position is not None:
         distance = np.linalg.norm(signals.position[keep] - signals.target[keep], axis=1)
         out.update(hover_metrics(t, distance))

@@ -22,6 +22,7 @@ from stvtol_analysis.tables import (
     write_csv_table,
     write_rows_csv,
 )
+from stvtol_analysis.wind_angle import markdown_rows, wind_angle_figure, wind_angle_rows
 
 
 @dataclass
@@ -42,6 +43,8 @@ class Report:
     baseline: str
     reductions: list[dict[str, object]]
     files: list[Path] = field(default_factory=list)
+    #: Hover error vs wind angle (crosswind runs only; see :mod:`stvtol_analysis.wind_angle`).
+    wind_angle: list[dict[str, object]] = field(default_factory=list)
 
     def summary(self) -> str:
         """A few lines for the terminal."""
@@ -54,6 +57,11 @@ class Report:
                 f"max {m['hover_max']:.4f} m; tracking RMSE θ {m['track_theta']:.4f} rad, "
                 f"Z {m['track_Z']:.4f} m; estimation RMSE θ {m['est_theta']:.4f} rad"
             )
+        for row in self.wind_angle:
+            lines.append(f"  {row['wind_model']} {row['angle_deg']:g}°: hover RMSE "
+                         f"{row['hover_rmse_mean']:.4f} m, max {row['hover_max_mean']:.4f} m, "
+                         f"Y RMSE {row['track_Y_mean']:.4f} m, ψ RMSE "
+                         f"{row['track_psi_mean']:.4f} rad")
         problems = sum(len(run.warnings) for run in self.runs)
         if problems:
             lines.append(f"  {problems} data warning(s); see report.md")
@@ -120,7 +128,13 @@ def make_report(
     per_run = [{"bag": str(r.path), "label": r.label, "seed": r.seed, **m}
                for r, m in zip(runs, metrics, strict=True)]
     report.files.append(write_rows_csv(out / "runs.csv", per_run))
+    report.wind_angle = wind_angle_rows(runs, metrics)
+    if report.wind_angle:
+        report.files.append(write_rows_csv(out / "hover_vs_wind_angle.csv", report.wind_angle))
     pictures = all_figures(_representatives(runs), out, window_s) if figures else []
+    if figures:
+        picture = wind_angle_figure(report.wind_angle, out / "fig12_hover_vs_wind_angle.png")
+        pictures += [picture] if picture is not None else []
     report.files.extend(pictures)
     report.files.append(_write_markdown(report, out, pictures, t_start_s, window_s))
     return report
@@ -149,6 +163,11 @@ def _write_markdown(report: Report, out: Path, pictures: Sequence[Path], t_start
     for name, (title, columns) in TABLES.items():
         lines += ["", f"## {title}", "", markdown_table(report.groups, columns, report.baseline),
                   "", f"CSV: `{name}.csv`"]
+    if report.wind_angle:
+        lines += ["", "## Hover error vs wind angle", "",
+                  "β = azimuth the wind comes from, clockwise from north (0 = head-on to the "
+                  "belly); mean ± std over seeds. CSV: `hover_vs_wind_angle.csv`.", "",
+                  *markdown_rows(report.wind_angle)]
     warnings = [f"- {run.path}: {w}" for run in report.runs for w in run.warnings]
     if warnings:
         lines += ["", "## Data warnings", "", *warnings]

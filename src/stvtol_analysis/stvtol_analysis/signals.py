@@ -13,6 +13,13 @@ hover π/2), q = pitch rate [rad/s], Z = z_NED [m], w = ż [m/s].
 * disturbance (truth and estimate, AccelStamped): d_u = linear.x [m/s²], d_q = angular.y
   [rad/s²], d_w = linear.z [m/s²].
 
+Lateral (6-DOF, issue 8): φ, ψ [rad] are the body-x and body-z components of the rotation
+vector of R_y(θ)ᵀR (R the body FRD→NED attitude, θ its nose pitch) — the controller's roll/yaw
+split (stvtol_control.lateral): at hover φ turns the belly (heading), ψ tilts the nose sideways;
+Y = y_NED [m]. References: the controller reference's attitude and position.y when recorded
+(φ_r = 0, ψ_r from the lateral position loop, Y_r = y_d), else φ_r = ψ_r = 0 and Y_r = the
+setpoint's y. A 3-DOF run has φ = ψ = Y = 0 throughout.
+
 Tick streams are joined by stamp with a hold of at most one ground-truth period (exact in
 lockstep); the setpoint is held indefinitely.
 """
@@ -42,6 +49,7 @@ from stvtol_analysis.errors import AnalysisInputError
 from stvtol_common.frames import HOVER_PITCH, quaternion_to_pitch
 
 STATES = ("X", "u", "theta", "q", "Z", "w")
+LATERAL = ("phi", "psi", "Y")
 DISTURBANCES = ("d_u", "d_q", "d_w")
 Array = NDArray[np.float64]
 
@@ -64,6 +72,10 @@ class RunSignals:
     estimated_disturbance: dict[str, Array] = field(default_factory=dict)
     position: Array | None = None
     target: Array | None = None
+    #: φ, ψ [rad], Y [m] of the truth and of the reference (see the module docstring).
+    lateral_truth: dict[str, Array] = field(default_factory=dict)
+    lateral_reference: dict[str, Array] = field(default_factory=dict)
+    lateral_reference_source: str = "none"
     #: Data problems found while aligning (non-finite samples, repeated stamps); the samples
     #: concerned are left out of the metrics and the report lists these lines.
     warnings: list[str] = field(default_factory=list)
@@ -78,6 +90,26 @@ def _pitch(path: Path, topic: str, quaternions: Array) -> Array:
     if np.any(finite):
         pitch[finite] = quaternion_to_pitch(quaternions[finite])
     return pitch
+
+
+def roll_yaw(quaternions: Array) -> Array:
+    """(φ, ψ) [rad], shape (N, 2), of body FRD→NED quaternions (x, y, z, w) (N, 4): body-x and
+    body-z parts of the rotation vector of R_y(θ)ᵀR; NaN rows stay NaN."""
+    out = np.full((quaternions.shape[0], 2), np.nan)
+    finite = np.all(np.isfinite(quaternions), axis=1)
+    if np.any(finite):
+        q = quaternions[finite]
+        half = 0.5 * quaternion_to_pitch(q)
+        zeros = np.zeros_like(half)
+        pitch_only = Rotation.from_quat(np.stack([zeros, np.sin(half), zeros, np.cos(half)], -1))
+        residual = (pitch_only.inv() * Rotation.from_quat(q)).as_rotvec()
+        out[finite] = residual[:, [0, 2]]
+    return out
+
+
+def _lateral(series: Series) -> dict[str, Array]:
+    angles = roll_yaw(series.fields["orientation"])
+    return {"phi": angles[:, 0], "psi": angles[:, 1], "Y": series.fields["position"][:, 1]}
 
 
 def _odometry_states(path: Path, topic: str, series: Series, body_velocity: bool) -> dict:
@@ -189,6 +221,18 @@ def build_signals(
         target=target,
     )
     signals.warnings.extend(_data_warnings(streams))
+    signals.lateral_truth = _lateral(truth_series)
+    if streams.has(REFERENCE):
+        series = streams.series[REFERENCE]
+        signals.lateral_reference = aligned(series, _lateral(series), max_age_ns)
+        signals.lateral_reference_source = "controller reference"
+    elif target is not None:
+        zeros = np.where(np.isfinite(target[:, 1]), 0.0, np.nan)
+        signals.lateral_reference = {"phi": zeros, "psi": zeros, "Y": target[:, 1]}
+        signals.lateral_reference_source = "0 (hold) / setpoint y"
+    else:
+        signals.lateral_reference = {k: np.zeros(len(stamps)) for k in LATERAL}
+        signals.lateral_reference_source = "0 (hold)"
     if streams.has(OBSERVER_STATE):
         series = streams.series[OBSERVER_STATE]
         signals.estimate = aligned(

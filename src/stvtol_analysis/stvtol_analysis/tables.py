@@ -4,6 +4,7 @@ Runs with the same label are seeds of one configuration; each cell is mean ± sa
 them (n given). Table 2: observer estimation RMSE against ground truth (θ, q, Z, w, d_q, d_w)
 and the mean sliding-window RMSE of d̂_q, d̂_w. Table 3: tracking RMSE of X, u, θ, q, Z, w.
 Table 4: hover total error, RMSE and maximum deviation, with the reduction against the baseline.
+Table 5 (6-DOF, issue 8): lateral tracking RMSE of φ, ψ, Y and the largest |Y − Y_r|.
 """
 
 from __future__ import annotations
@@ -31,10 +32,15 @@ TABLE4 = (
     ("hover_total", "total error ∫e dt", "m·s"), ("hover_rmse", "RMSE", "m"),
     ("hover_max", "max deviation", "m"),
 )
+TABLE5 = (
+    ("track_phi", "φ", "rad"), ("track_psi", "ψ", "rad"), ("track_Y", "Y", "m"),
+    ("lateral_max_Y", "max |Y − Y_r|", "m"),
+)
 TABLES = {
     "table2_estimation_rmse": ("Table 2 — observer estimation RMSE vs ground truth", TABLE2),
     "table3_tracking_rmse": ("Table 3 — tracking RMSE vs reference", TABLE3),
     "table4_hover": ("Table 4 — hover position error e(t) = ‖p − p_target‖", TABLE4),
+    "table5_lateral": ("Table 5 — lateral (6-DOF) RMSE vs reference: roll φ, yaw ψ, Y", TABLE5),
 }
 
 

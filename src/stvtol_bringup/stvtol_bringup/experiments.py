@@ -5,6 +5,12 @@
 | paper_observers | paper_observers | SCFO: ssmc/scfo, LESOF: ssmc/lesof, LESO: ssmc/leso | LESO |
 | paper_fawg_hover | paper_fawg_hover | SSMC: ssmc/scfo, PID: pid/scfo | PID |
 | dryden_hover | dryden_hover | ESMC+SCFO, ESMC+LESOF, ESMC+LESO, PID | PID |
+| crosswind | crosswind_fawg, crosswind_dryden | FAWG, Dryden at 0/15/30/45° (SSMC) | FAWG 0° |
+
+A configuration may name its own scenario and override node parameters (the crosswind angle:
+``fawg.wall_azimuth_deg`` [deg], ``dryden.mean_wind_from_direction`` [rad]); its ``tags`` go
+into the run info (``wind: {model, angle_deg}``), from which the report draws hover error
+against wind angle. Such runs go to ``<root>/<scenario>/<slug>_<controller>_<observer>_seed<N>``.
 
 Each configuration runs over the seeds (the scenario's list unless given); the runs share the
 seeds, so comparisons are paired. Bags go to ``<root>/<scenario>/<controller>_<observer>_seed<N>``,
@@ -14,21 +20,56 @@ the report (Markdown, CSV tables like the paper's Tables 2–4, PNG figures) to
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from stvtol_bringup.launch import RunOutcome
-from stvtol_bringup.scenario import RunPlan, load_scenario, plan_run
+from stvtol_bringup.scenario import RunPlan, Scenario, load_scenario, plan_run
 
 
 @dataclass(frozen=True)
 class Configuration:
-    """One compared configuration of an experiment."""
+    """One compared configuration of an experiment: label, law, observer, and optionally its
+    own scenario, node-parameter overrides and run-info tags."""
 
     label: str
     controller: str
     observer: str
+    scenario: str | None = None
+    overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    tags: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def slug(self) -> str:
+        """The label as a directory-name fragment (``FAWG 15°`` → ``fawg_15deg``)."""
+        text = self.label.lower().replace("°", "deg")
+        return re.sub(r"[^a-z0-9]+", "_", text).strip("_")
+
+
+#: Wind angles off the heading of the crosswind experiment [deg] (issue 8).
+CROSSWIND_ANGLES_DEG = (0, 15, 30, 45)
+
+
+def crosswind_configurations(controller: str = "ssmc", observer: str = "scfo",
+                             prefix: str = "") -> tuple[Configuration, ...]:
+    """FAWG and Dryden at every :data:`CROSSWIND_ANGLES_DEG` (azimuth the wind comes from,
+    clockwise from north; the vehicle's belly faces north)."""
+    configurations = []
+    for angle in CROSSWIND_ANGLES_DEG:
+        configurations.append(Configuration(
+            f"{prefix}FAWG {angle}°", controller, observer, "crosswind_fawg",
+            {"fawg": {"wall_azimuth_deg": float(angle)}},
+            {"wind": {"model": "FAWG", "angle_deg": float(angle)}}))
+    for angle in CROSSWIND_ANGLES_DEG:
+        configurations.append(Configuration(
+            f"{prefix}Dryden {angle}°", controller, observer, "crosswind_dryden",
+            {"dryden": {"mean_wind_from_direction": math.radians(angle)}},
+            {"wind": {"model": "Dryden", "angle_deg": float(angle)}}))
+    return tuple(configurations)
 
 
 @dataclass(frozen=True)
@@ -56,6 +97,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     Configuration("ESMC+LESOF", "ssmc", "lesof"),
                     Configuration("ESMC+LESO", "ssmc", "leso"),
                     Configuration("PID", "pid", "scfo")), baseline="PID", t_start_s=1.0),
+        Experiment("crosswind", "crosswind_fawg", crosswind_configurations(),
+                   baseline="FAWG 0°"),
     )
 }
 
@@ -80,18 +123,36 @@ def plan_experiment(
     duration_s: float | None = None,
 ) -> list[tuple[Configuration, RunPlan, Path]]:
     """Every (configuration, plan, run directory) of the experiment, seed-major order."""
-    scenario = load_scenario(experiment.scenario)
-    if duration_s is not None:
-        scenario = replace(scenario, duration_s=duration_s)
+    loaded: dict[str, Scenario] = {}
+
+    def scenario_of(configuration: Configuration) -> Scenario:
+        name = configuration.scenario or experiment.scenario
+        if name not in loaded:
+            scenario = load_scenario(name)
+            if duration_s is not None:
+                scenario = replace(scenario, duration_s=duration_s)
+            loaded[name] = scenario
+        scenario = loaded[name]
+        if configuration.overrides:
+            nodes = {node: dict(values) for node, values in scenario.nodes.items()}
+            for node, values in configuration.overrides.items():
+                nodes.setdefault(node, {}).update(values)
+            scenario = replace(scenario, nodes=nodes)
+        return scenario
+
     plans = []
-    for seed in seeds or scenario.seeds:
+    for seed in seeds or scenario_of(experiment.configurations[0]).seeds:
         for configuration in experiment.configurations:
+            scenario = scenario_of(configuration)
             plan = plan_run(scenario, root, configuration.controller, configuration.observer,
                             seed)
-            run_dir = root / scenario.name / plan.label
+            name = (f"{configuration.slug}_{plan.label}" if configuration.scenario
+                    or configuration.overrides else plan.label)
+            run_dir = root / scenario.name / name
             plan.output = run_dir / "bag"
             plan.parameters["recorder"]["output"] = str(plan.output)
             plan.display_label = configuration.label
+            plan.tags = dict(configuration.tags)
             plans.append((configuration, plan, run_dir))
     return plans
 

@@ -16,6 +16,11 @@
 node's final parameters (the scenario's, then what the run fixes: seeds, duration, timing
 mode, observer kind, controller law, sim time, the recorder's output), ready to be written as
 standard ``<node>: ros__parameters:`` files.
+
+The plant's ``model`` (``3dof`` | ``6dof``, DESIGN.md §5) is the one switch between the
+longitudinal and the full rigid-body flight: the controller's ``model`` is set from it (it adds
+the roll/yaw hold and the lateral position loop, DESIGN.md §8); a scenario that gives the
+controller a different model is refused. The observer stays longitudinal in both.
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ PLANT_START_TIMEOUT_S = 300.0
 LOCKSTEP_WAIT_TIMEOUT_S = 2.0
 #: Seed offsets so that each random source of a run has its own stream (documented).
 SEED_OFFSETS = {"plant": 0, "dryden": 1000, "fawg": 2000, "mocap_emulator": 3000}
+PLANT_MODELS = ("3dof", "6dof")
 
 
 class ScenarioError(ValueError):
@@ -73,6 +79,9 @@ class RunPlan:
     output: Path
     parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
     display_label: str | None = None  # the report's label (default: controller/observer)
+    #: Extra run-info entries describing the configuration (e.g. ``wind: {model, angle_deg}``
+    #: of a crosswind experiment), read back by the analysis.
+    tags: dict[str, Any] = field(default_factory=dict)
 
     @property
     def label(self) -> str:
@@ -99,6 +108,7 @@ class RunPlan:
             "control_rate_hz": self.scenario.control_rate_hz,
             "code_version": code_version(),
             "parameters": parameters,
+            **self.tags,
         }
 
     def write_parameter_files(self, directory: Path) -> dict[str, Path]:
@@ -156,6 +166,14 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     for node, parameters in nodes.items():
         if parameters is not None and not isinstance(parameters, dict):
             raise ScenarioError(f"{path}: parameters of node '{node}' must be a mapping")
+    model = (nodes["plant"] or {}).get("model", "3dof")
+    if model not in PLANT_MODELS:
+        raise ScenarioError(f"{path}: plant 'model' = {model!r} is not one of "
+                            f"{list(PLANT_MODELS)}")
+    controller_model = (nodes.get("controller") or {}).get("model", model)
+    if controller_model != model:
+        raise ScenarioError(f"{path}: controller 'model' = {controller_model!r} differs from "
+                            f"the plant's {model!r} (it follows the plant; leave it out)")
     controller = data.get("controller", "ssmc")
     observer = data.get("observer", "scfo")
     _check_choice(path, "controller", controller, CONTROLLERS)
@@ -248,6 +266,7 @@ def plan_run(
             parameters["kind"] = observer
         if name == "controller":
             parameters["law"] = CONTROLLERS[controller]
+            parameters["model"] = scenario.nodes["plant"].get("model", "3dof")
             # With a setpoint node in the graph, each tick uses its own target (determinism).
             parameters["wait_for_setpoint"] = lockstep and "setpoint" in scenario.nodes
         if name == "recorder":

@@ -9,6 +9,15 @@ newest ``/stvtol/setpoint`` (``initial_setpoint`` until one arrives). Outputs st
 ``/stvtol/actuators/command`` (JointState) and ``/stvtol/controller/reference`` (Odometry,
 ``map_ned``/``map_ned``: x_r, z_r, θ_r, u_r, w_r, q_r).
 
+6-DOF (``model: 6dof``, set by the graph runner from the plant's ``model``): the tick also
+waits for ``/stvtol/imu`` (its gyro p, r are the roll/yaw hold's rates), the odometry's full
+attitude gives (φ, ψ) and its y, v_y feed the lateral position loop (target y from the
+setpoint); the roll/yaw hold's output is superposed through the allocation, which protects the
+longitudinal channel first (DESIGN.md §8). The reference then carries y_d in position.y and
+the attitude reference R_y(θ_r)·Exp(φ_r e_x + ψ_r e_z) (its nose pitch is still θ_r). With
+``model: 3dof`` no lateral command is sent (the 3-DOF plant has no lateral states; holding
+the noise of the measured roll/yaw would only add differential commands).
+
 Safe output (stale or missing inputs): when the newest odometry is older than
 ``odom_timeout_s`` of sim time (or none has arrived), or B is singular at the estimate, the
 controller still answers the tick, with the **last valid command held** (the still-air hover
@@ -44,7 +53,7 @@ from stvtol_control.controller import (
     FlightController,
 )
 from stvtol_control.esmc import EsmcGains, SingularInputMatrixError
-from stvtol_control.lateral import LateralGains
+from stvtol_control.lateral import LateralGains, LateralPositionGains, attitude_with_roll_yaw
 from stvtol_control.messages import (
     estimate_from_state,
     joint_state,
@@ -80,8 +89,23 @@ PARAMETERS = (
               100.0, read_only=True),
     ParamSpec("pitch_prefilter_omega", 15.0, "Pitch-command prefilter bandwidth [rad/s].",
               0.1, 500.0, read_only=True),
-    ParamSpec("lateral_omega", 8.0, "Roll/yaw hold bandwidth [rad/s] (6-DOF).", 0.1, 100.0,
+    ParamSpec("model", "3dof", "Plant model flown: 6dof adds the roll/yaw hold, the lateral "
+              "position loop and waits for the IMU; 3dof sends no lateral command.",
+              choices=("3dof", "6dof"), read_only=True),
+    ParamSpec("lateral_omega", 8.0, "Roll/yaw hold bandwidth ω [rad/s] (6-DOF).", 0.1, 100.0,
               read_only=True),
+    ParamSpec("lateral_damping", 0.9, "Roll/yaw hold damping ζ (6-DOF).", 0.05, 10.0,
+              read_only=True),
+    ParamSpec("lateral_ki", 10.0, "Roll/yaw hold integral gain k_i [1/s³] (6-DOF).", 0.0,
+              1000.0, read_only=True),
+    ParamSpec("lateral_position_loop", True, "6-DOF: y loop → sideways tilt ψ_r (off: hold "
+              "ψ = 0, DESIGN §8 literally; the vehicle then drifts in a crosswind).",
+              read_only=True),
+    ParamSpec("k_y", 1.0, "Lateral position loop k_y [1/s²].", 0.0, 100.0, read_only=True),
+    ParamSpec("k_v", 1.6, "Lateral position loop k_v [1/s].", 0.0, 100.0, read_only=True),
+    ParamSpec("k_iy", 0.25, "Lateral position loop k_i [1/s³].", 0.0, 100.0, read_only=True),
+    ParamSpec("lateral_tilt_limit_deg", 30.0, "Largest commanded sideways tilt ψ_r [deg].",
+              1.0, 80.0, read_only=True),
     ParamSpec("decoupling", "diagonal", "ESMC inverts diag(B) (default) or the full B.",
               choices=("diagonal", "full"), read_only=True),
     ParamSpec("actuator_model", True, "ESMC: linearise about the modelled actuator state (pair "
@@ -130,12 +154,17 @@ class ControllerNode(StvtolNode):
                            decoupling=cfg["decoupling"]),
             position=PositionLoopGains(cfg["k_x"], cfg["k_u"], cfg["k_i"],
                                        np.radians(cfg["tilt_limit_deg"]), params.gravity),
-            lateral=LateralGains(omega=cfg["lateral_omega"]),
+            lateral=LateralGains(omega=cfg["lateral_omega"], damping=cfg["lateral_damping"],
+                                 ki=cfg["lateral_ki"]),
+            lateral_position=LateralPositionGains(
+                cfg["lateral_position_loop"], cfg["k_y"], cfg["k_v"], cfg["k_iy"],
+                np.radians(cfg["lateral_tilt_limit_deg"]), params.gravity),
             limits=ActuatorLimits(params.servo_max_deflection, cfg["min_throttle"]),
             position_prefilter_omega=cfg["position_prefilter_omega"],
             pitch_prefilter_omega=cfg["pitch_prefilter_omega"],
             actuator_model=cfg["actuator_model"])
         self.core = FlightController(self.model, self.core_config)
+        self.six_dof = cfg["model"] == "6dof"
         self.setpoint = np.array(cfg["initial_setpoint"], dtype=float)
         self.core.reset(self.setpoint[[0, 2]], trim.pitch)
         self.schedule = OdomSchedule(cfg["odom_divisor"], cfg["odom_latency_ticks"])
@@ -150,7 +179,7 @@ class ControllerNode(StvtolNode):
         self.safe_active = False
         self.counters = {"commands": 0, "safe_output_ticks": 0, "odom_missing": 0,
                          "odom_rejected": 0, "input_rejected": 0, "singular_b": 0,
-                         "setpoint_rejected": 0}
+                         "setpoint_rejected": 0, "lateral_limited_ticks": 0}
         lockstep = cfg["lockstep"]
         reliable = lockstep_qos()
         sensor = stream_qos(lockstep, sensor_like=True)
@@ -197,6 +226,8 @@ class ControllerNode(StvtolNode):
 
     def _required(self) -> tuple[str, ...]:
         streams = ("state", "disturbance") if self.core.law == "esmc" else ("imu",)
+        if self.six_dof and "imu" not in streams:
+            streams += ("imu",)  # the roll/yaw hold's gyro p, r for this tick
         if self.config["lockstep"] and self.config["wait_for_setpoint"]:
             streams += ("setpoint",)  # the tick's own target: deterministic in any process layout
         return streams
@@ -266,16 +297,24 @@ class ControllerNode(StvtolNode):
             del self.pending[old]
             self.pending_since.pop(old, None)
 
-    def _inputs(self, estimate: Any, disturbance: Any, gyro_q: float | None) -> ControllerInputs:
+    def _inputs(self, estimate: Any, disturbance: Any, gyro_q: float | None,
+                gyro: np.ndarray | None = None) -> ControllerInputs:
+        """The core's inputs; ``gyro`` (p, q, r) [rad/s] are the 6-DOF hold's body rates
+        (the odometry's, when no gyro sample is at hand, e.g. at a law switch)."""
         m = self.latest
         if m is None:
             raise ValueError("no odometry yet")
+        lateral: dict[str, Any] = {}
+        if self.six_dof:
+            lateral = dict(quaternion=m.quaternion,
+                           body_rates=m.body_rates if gyro is None else gyro,
+                           lateral_position=np.array([m.position[1], m.velocity_ned[1]]),
+                           lateral_setpoint=self.setpoint[1])
         return ControllerInputs(
             setpoint=self.setpoint[[0, 2]], position=m.position[[0, 2]],
             velocity=m.velocity_ned[[0, 2]], pitch=m.pitch,
             pitch_rate=m.body_rates[1] if gyro_q is None else gyro_q,
-            estimate=estimate, disturbance=disturbance, quaternion=m.quaternion,
-            body_rates=m.body_rates)
+            estimate=estimate, disturbance=disturbance, **lateral)
 
     def _control(self, tick: int, slot: Mapping[str, Any]) -> None:
         if "setpoint" in slot:
@@ -293,7 +332,12 @@ class ControllerNode(StvtolNode):
         if reason is None:
             try:
                 estimate = disturbance = None
-                gyro_q = None
+                gyro_q = gyro = None
+                if self.six_dof:
+                    w = slot["imu"].angular_velocity
+                    gyro = np.array([w.x, w.y, w.z], dtype=float)
+                    if not np.all(np.isfinite(gyro)):
+                        raise ValueError(f"gyro rates are not finite: {gyro.tolist()}")
                 if self.core.law == "esmc":
                     estimate, _ = estimate_from_state(slot["state"])
                     a = slot["disturbance"].accel
@@ -304,7 +348,7 @@ class ControllerNode(StvtolNode):
                     gyro_q = float(slot["imu"].angular_velocity.y)
                     if not np.isfinite(gyro_q):
                         raise ValueError("gyro rate is not finite")
-                output = self.core.step(self._inputs(estimate, disturbance, gyro_q))
+                output = self.core.step(self._inputs(estimate, disturbance, gyro_q, gyro))
             except SingularInputMatrixError as error:
                 self.counters["singular_b"] += 1
                 reason = str(error)
@@ -314,8 +358,16 @@ class ControllerNode(StvtolNode):
             command = output.command
             self.has_valid_command = True
             ref = output.reference
-            self.reference_pub.publish(state_odometry(stamp, ref[0], ref[1], ref[2], ref[3],
-                                                      ref[4], ref[5]))
+            reference = state_odometry(stamp, ref[0], ref[1], ref[2], ref[3], ref[4], ref[5])
+            if output.lateral_reference is not None:
+                y_d, roll_r, yaw_r = (float(v) for v in output.lateral_reference)
+                reference.pose.pose.position.y = y_d
+                o = reference.pose.pose.orientation
+                o.x, o.y, o.z, o.w = (float(v) for v in
+                                      attitude_with_roll_yaw(ref[4], roll_r, yaw_r))
+                if np.any(output.lateral_limited):
+                    self.counters["lateral_limited_ticks"] += 1
+            self.reference_pub.publish(reference)
         else:
             reason = reason or "non-finite command"
             command = self.core.last_command  # held: last valid command (or the trim)

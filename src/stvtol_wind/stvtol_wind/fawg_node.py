@@ -78,7 +78,11 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("fan_pitch", 0.10, "Fan centre-to-centre spacing [m].", minimum=1e-3,
               maximum=10.0, read_only=True),
     ParamSpec("wall_center_ned", [1.5, 0.0, -1.0], "Centre of the fan wall (NED) [m]; the wall "
-              "is the plane x = wall_center_ned[0], blowing along -x.", read_only=True),
+              "is the plane x = wall_center_ned[0], blowing along -x (before wall_azimuth_deg).",
+              read_only=True),
+    ParamSpec("wall_azimuth_deg", 0.0, "Azimuth [deg] the wind comes from: the wall is turned "
+              "by this angle about the vertical through the NED origin (0 = north, blowing -x; "
+              "crosswind studies).", minimum=-360.0, maximum=360.0, read_only=True),
     ParamSpec("max_outlet_speed", 10.0, "Fan outlet speed at duty 1 [m/s].", minimum=0.1,
               maximum=100.0, read_only=True),
     ParamSpec("spin_up_time_constant", 0.3, "Fan first-order spin-up/down lag [s].",
@@ -105,6 +109,7 @@ class FawgNode(StvtolNode):
                 fans_per_module_cols=values["fans_per_module_cols"],
                 fan_pitch=values["fan_pitch"],
                 wall_center_ned=tuple(float(v) for v in values["wall_center_ned"]),
+                azimuth_deg=float(values["wall_azimuth_deg"]),
             )
             settings = FanArraySettings(
                 max_outlet_speed=values["max_outlet_speed"],
