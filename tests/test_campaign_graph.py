@@ -26,6 +26,23 @@ DURATION_S = 3.0
 SEED = 4
 
 
+def _assert_agree(graph, batch):
+    assert len(graph.t) == len(batch.t)
+    for part in ("truth", "estimate", "reference"):
+        for key in STATES:
+            g, b = getattr(graph, part)[key], getattr(batch, part)[key]
+            assert np.array_equal(np.isnan(g), np.isnan(b)), f"{part}.{key}: NaN pattern"
+            assert np.nanmax(np.abs(g - b)) <= STATE_TOLERANCE, f"{part}.{key}"
+    for key in DISTURBANCES:
+        assert np.max(np.abs(graph.true_disturbance[key] - batch.true_disturbance[key])) \
+            <= STATE_TOLERANCE, key
+    graph_metrics = run_metrics(graph, 0.0, 1.0)
+    batch_metrics = run_metrics(batch, 0.0, 1.0)
+    for metric in METRICS:
+        g, b = graph_metrics[metric], batch_metrics[metric]
+        assert abs(g - b) <= METRIC_TOLERANCE * max(1.0, abs(g)), (metric, g, b)
+
+
 def test_batch_run_agrees_with_the_graph_run_of_the_same_seed(tmp_path):
     # A grid point away from the defaults, so the parameter plumbing is checked too. The
     # lockstep waits are made patient: on a starved CPU the nodes' 0.2 s wall-clock odometry
@@ -43,19 +60,21 @@ def test_batch_run_agrees_with_the_graph_run_of_the_same_seed(tmp_path):
                       {"omega_o": 25.0, "mocap_latency_ticks": 2}, duration_s=DURATION_S)
     batch = row_signals(run_batch(setup, [SEED]), 0)
 
-    assert len(graph.t) == len(batch.t) == round(DURATION_S * 200)
-    for part in ("truth", "estimate", "reference"):
-        for key in STATES:
-            g, b = getattr(graph, part)[key], getattr(batch, part)[key]
-            assert np.array_equal(np.isnan(g), np.isnan(b)), f"{part}.{key}: NaN pattern"
-            assert np.nanmax(np.abs(g - b)) <= STATE_TOLERANCE, f"{part}.{key}"
-    for key in DISTURBANCES:
-        assert np.max(np.abs(graph.true_disturbance[key] - batch.true_disturbance[key])) \
-            <= STATE_TOLERANCE, key
+    assert len(graph.t) == round(DURATION_S * 200)
     # The run moved: the comparison is not between two resting vehicles.
     assert np.ptp(graph.truth["Z"]) > 1e-3
-    graph_metrics = run_metrics(graph, 0.0, 1.0)
-    batch_metrics = run_metrics(batch, 0.0, 1.0)
-    for metric in METRICS:
-        g, b = graph_metrics[metric], batch_metrics[metric]
-        assert abs(g - b) <= METRIC_TOLERANCE * max(1.0, abs(g)), (metric, g, b)
+    _assert_agree(graph, batch)
+
+
+def test_six_dof_batch_run_agrees_with_the_graph(tmp_path):
+    # 6-DOF in Dryden crosswind: roll/yaw hold on the gyro, lateral position loop (1 s).
+    plan = make_plan("crosswind_dryden", tmp_path / "graph", duration_s=1.0, seed=2,
+                     node_overrides=PATIENT_WAITS)
+    outcome = run(plan, tmp_path / "graph")
+    assert outcome.ok, outcome.reason
+    graph = build_signals(load_run(tmp_path / "graph" / "bag"))
+    setup = setup_for("crosswind_dryden", "ssmc", "scfo", {}, duration_s=1.0)
+    assert setup.lateral_inputs == "six_dof"
+    batch = row_signals(run_batch(setup, [2]), 0)
+    assert np.ptp(graph.truth["u"]) > 1e-3
+    _assert_agree(graph, batch)
