@@ -49,7 +49,7 @@ from stvtol_control.model import ChannelModel
 from stvtol_control.observers import make_observer
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.imu import ImuModel
-from stvtol_dynamics.simulator import PlantSimulator
+from stvtol_dynamics.simulator import GroundTruth, PlantSimulator
 from stvtol_dynamics.trim import hover_trim
 from stvtol_mocap_bridge.batch_estimator import BatchPoseEstimator
 from stvtol_mocap_bridge.emulator_core import MocapEmulator
@@ -93,7 +93,7 @@ class BatchTraces:
     safe_ticks: int  # ticks whose command was the held one (all rows alike)
 
 
-def row_divergence(plant: PlantSimulator, truth: object) -> list[str | None]:
+def row_divergence(plant: PlantSimulator, truth: GroundTruth) -> list[str | None]:
     """:meth:`PlantSimulator.divergence` for every row separately (same rules, same text)."""
     limits = plant.limits
     t = plant.time
