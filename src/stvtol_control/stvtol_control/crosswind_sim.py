@@ -9,12 +9,15 @@ Per tick k: measure (truth + optional white noise, one generator per row), updat
 (ESMC only) with the previous command, compute command k, add the optional actuator bias (a
 servo/motor trim error: a constant roll/yaw disturbance moment), integrate to t_{k+1}.
 
-Wind: a constant NED vector, optionally ramped from 0 over ``wind_ramp_s``. Everything is
-deterministic for a given seed.
+Wind: a constant NED vector, optionally ramped from 0 over ``wind_ramp_s``, or any
+``wind_field(t, positions) -> NED wind`` (e.g. a :class:`stvtol_wind.fawg_generator.
+FanArrayWindGenerator` evaluated at the true position, as the ``fawg`` node does). The vehicle
+starts at the still-air trim at ``start_position`` and holds it. Deterministic for a seed.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,6 +61,10 @@ class CrosswindRun:
     #: White-noise stds: position [m], velocity [m/s], attitude [rad], rates [rad/s].
     noise: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     lateral_position: bool = True
+    #: NED start = hover target [m].
+    start_position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: (t [s], true positions (batch, 3)) → NED wind (batch, 3); overrides ``wind``.
+    wind_field: Callable[[float, Array], Array] | None = None
 
 
 @dataclass
@@ -83,6 +90,8 @@ def fly(run: CrosswindRun, params: VehicleParameters) -> CrosswindResult:
     trim = model.trim
     plant = PlantSimulator(params, "6dof", run.dt, run.substeps)
     start = trim.longitudinal_state()
+    x0, y0, z0 = (float(v) for v in run.start_position)
+    start[L.LON_X], start[L.LON_Z] = x0, z0
     plant.reset(np.broadcast_to(start, batch + (6,)),
                 np.broadcast_to(trim.actuator_state(params), batch + (4,)))
     if any(run.initial_roll_yaw):
@@ -97,6 +106,10 @@ def fly(run: CrosswindRun, params: VehicleParameters) -> CrosswindResult:
     if observer is not None:
         observer.reset(np.broadcast_to([start[L.LON_PITCH], start[L.LON_Z]], batch + (2,)),
                        horizontal=np.broadcast_to([start[L.LON_X], 0.0], batch + (2,)))
+    if y0 != 0.0:
+        state = plant.state.copy()
+        state[..., 1] = y0
+        plant.set_state(state)
     controller = FlightController(model, run.controller, batch)
     controller.reset(np.broadcast_to([start[L.LON_X], start[L.LON_Z]], batch + (2,)),
                      start[L.LON_PITCH], command=trim.command())
@@ -129,11 +142,12 @@ def fly(run: CrosswindRun, params: VehicleParameters) -> CrosswindResult:
             observer.update(y, longitudinal_of(previous), run.dt, horizontal)
             estimate, disturbance = observer.estimate, observer.disturbance
         inputs = ControllerInputs(
-            setpoint=np.zeros(batch + (2,)), position=position[..., [0, 2]],
+            setpoint=np.broadcast_to([x0, z0], batch + (2,)), position=position[..., [0, 2]],
             velocity=velocity[..., [0, 2]], pitch=pitch, pitch_rate=rates[..., 1],
             estimate=estimate, disturbance=disturbance, quaternion=attitude, body_rates=rates,
             lateral_position=(np.stack([position[..., 1], velocity[..., 1]], axis=-1)
-                              if run.lateral_position else None))
+                              if run.lateral_position else None),
+            lateral_setpoint=y0)
         output = controller.step(inputs)
         out["position"].append(truth.position)
         out["roll_yaw"].append(roll_yaw_errors(truth.quaternion))
@@ -143,7 +157,9 @@ def fly(run: CrosswindRun, params: VehicleParameters) -> CrosswindResult:
         out["lateral_reference"].append(output.lateral_reference)
         applied = np.clip(output.command + bias, [-params.servo_max_deflection] * 2 + [0.0] * 2,
                           [params.servo_max_deflection] * 2 + [1.0] * 2)
-        plant.step(applied, ramp * full_wind, np.zeros(batch + (3,)))
+        wind = (ramp * full_wind if run.wind_field is None
+                else np.asarray(run.wind_field(t, truth.position), float))
+        plant.step(applied, wind, np.zeros(batch + (3,)))
         previous = output.command
         if k % 10 == 0 or k == n_ticks - 1:
             diverged = plant.divergence()
