@@ -38,22 +38,28 @@ def test_different_seed_changes_the_run(tmp_path):
 
 
 def test_process_mode_equals_composed_mode(tmp_path):
+    # Composed on the SingleThreadedExecutor vs one process per node, on either executor.
+    runs = {"composed": (True, "single"), "process": (False, "single"),
+            "process_events": (False, "events")}
     plans = {}
-    for mode in ("composed", "process"):
+    for mode, (composed, executor_kind) in runs.items():
         plan = make_plan("paper_observers", tmp_path / mode, duration_s=1.0, seed=3)
-        outcome = run(plan, tmp_path / mode, composed=(mode == "composed"))
+        outcome = run(plan, tmp_path / mode, composed=composed, executor_kind=executor_kind)
         assert outcome.ok, outcome.reason
         plans[mode] = payloads(tmp_path / mode / "bag", canonical=True)
-    assert set(plans["composed"]) == set(plans["process"])
-    for topic, messages in plans["composed"].items():
-        if topic == "/stvtol/mocap/status":
-            # Its latency figure is measured against the newest /clock the bridge has taken,
-            # which depends on arrival order across processes; the data topics do not.
-            assert len(messages) == len(plans["process"][topic])
-            continue
-        assert messages == plans["process"][topic], f"{topic} differs between the modes"
-    # Every process wrote its parameters file and log.
-    assert (tmp_path / "process" / "logs" / "plant.log").is_file()
+    for mode in ("process", "process_events"):
+        assert set(plans["composed"]) == set(plans[mode])
+        for topic, messages in plans["composed"].items():
+            if topic in ("/stvtol/mocap/status", "/stvtol/controller/status"):
+                # Arrival-order diagnostics: the bridge's latency figure is measured against
+                # the newest /clock it has taken, and the controller counts an IMU sample that
+                # arrives after its tick was processed (ESMC does not wait for it) as rejected.
+                assert len(messages) == len(plans[mode][topic])
+                continue
+            assert messages == plans[mode][topic], f"{topic} differs: composed vs {mode}"
+        # Every process wrote its parameters file and log; the end of the run is no error.
+        log = (tmp_path / mode / "logs" / "plant.log").read_text()
+        assert "run complete" in log and "FATAL" not in log and "Traceback" not in log
     params = yaml.safe_load((tmp_path / "process" / "params" / "observer.yaml").read_text())
     assert params["observer"]["ros__parameters"]["kind"] == "scfo"
 

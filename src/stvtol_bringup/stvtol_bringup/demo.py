@@ -2,7 +2,9 @@
 
 Runs ``paper_fawg_hover`` (SSMC vs PID, 90 s in the fan-array wind) and ``paper_observers``
 (the same ESMC fed by SCFO, LESOF and LESO under the lumped Dryden disturbance) with every node
-in its own process, exactly as ``ros2 run`` starts it, in lockstep; records a bag per run under
+in its own process, exactly as ``ros2 run`` starts it, in lockstep, each process spinning
+rclpy's EventsExecutor (``--executor single`` for the SingleThreadedExecutor: same results,
+about 1.4× slower; see the README's benchmark figures); records a bag per run under
 ``bags/``, writes the reports (Markdown, CSV tables, PNG figures) under ``bags/<experiment>/
 report/`` and prints the headline comparison next to the paper's numbers (DESIGN.md §10).
 """
@@ -84,6 +86,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--root", type=Path, default=Path("bags"))
     parser.add_argument("--composed", action="store_true",
                         help="all nodes in one process (faster; default: one process per node)")
+    parser.add_argument("--executor", choices=("events", "single"), default="events",
+                        help="rclpy executor of every node (default: events)")
     args = parser.parse_args(argv)
     started = time.monotonic()
     reports = {}
@@ -91,7 +95,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in ("paper_fawg_hover", "paper_observers"):
         runs, report = run_experiment(
             EXPERIMENTS[name], args.root,
-            lambda plan, run_dir: execute(plan, run_dir, composed=args.composed), args.seeds)
+            lambda plan, run_dir: execute(plan, run_dir, composed=args.composed,
+                                                executor_kind=args.executor), args.seeds)
         failed += sum(not run.outcome.ok for run in runs)
         reports[name] = report
         if report is not None:

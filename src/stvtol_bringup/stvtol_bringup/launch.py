@@ -32,7 +32,7 @@ from rclpy.executors import ExternalShutdownException
 from stvtol_bringup.graph import NODES
 from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import RunPlan
-from stvtol_common.entry import RunFinished
+from stvtol_common.entry import EXECUTOR_ENV, RunFinished
 
 #: How long nodes get to exit after SIGINT before SIGKILL [s].
 STOP_TIMEOUT_S = 15.0
@@ -91,10 +91,12 @@ def _last_line(path: Path) -> str:
 class ProcessGraph:
     """Each node in its own process."""
 
-    def __init__(self, plan: RunPlan, parameter_files: dict[str, Path], log_dir: Path) -> None:
+    def __init__(self, plan: RunPlan, parameter_files: dict[str, Path], log_dir: Path,
+                 executor_kind: str = "single") -> None:
         self.plan = plan
         self.parameter_files = parameter_files
         self.log_dir = log_dir
+        self.executor_kind = executor_kind
         self.processes: dict[str, subprocess.Popen] = {}
 
     def start(self) -> None:
@@ -103,6 +105,7 @@ class ProcessGraph:
         environment = dict(os.environ)
         environment.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         environment["PYTHONUNBUFFERED"] = "1"
+        environment[EXECUTOR_ENV] = self.executor_kind  # read by stvtol_common.entry.run_node
         for name in self.plan.parameters:
             spec = NODES[name]
             command = [resolve_executable(spec.package, spec.executable), "--ros-args",
@@ -188,6 +191,10 @@ class ComposedGraph:
         run's outcome."""
         try:
             executor.spin_once(timeout_sec=timeout)
+            for node in self.nodes.values():
+                finished = getattr(node, "run_finished", None)
+                if finished is not None and self.outcome is None:
+                    self.outcome = RunOutcome(finished.status, finished.reason)
         except RunFinished as finished:
             self.outcome = RunOutcome(finished.status, finished.reason)
         except Exception as error:  # noqa: BLE001 - a node died: report which and why

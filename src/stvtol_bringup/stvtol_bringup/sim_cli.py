@@ -57,10 +57,6 @@ def execute(
 
     Uses ``ROS_DOMAIN_ID`` when set (tests, campaigns), else reserves a free domain.
     """
-    if executor_kind == "events" and not composed:
-        raise ScenarioError("--executor events needs --composed: rclpy 7.1.6's EventsExecutor "
-                            "busy-waits and ignores SIGINT, so node processes keep the "
-                            "SingleThreadedExecutor")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     signal.signal(signal.SIGTERM, _raise_interrupt)  # SIGTERM stops a run like Ctrl-C
     reservation = None
@@ -95,7 +91,7 @@ def execute(
 
             graph.start = start_and_add  # type: ignore[method-assign]
         else:
-            graph = ProcessGraph(plan, parameter_files, run_dir / "logs")
+            graph = ProcessGraph(plan, parameter_files, run_dir / "logs", executor_kind)
         outcome = supervise(plan, graph, runner, executor, start_timeout_s, run_timeout_s)
         executor.remove_node(runner)
         runner.destroy_node()
@@ -124,7 +120,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--composed", action="store_true",
                      help="all nodes in this process on one executor (default: one process "
                           "per node, as ros2 run)")
-    run.add_argument("--executor", choices=("single", "events"), default="single")
+    run.add_argument("--executor", choices=("single", "events"), default="single",
+                     help="rclpy executor of every node (and of the composed process): "
+                          "SingleThreadedExecutor or the experimental EventsExecutor (faster)")
     run.add_argument("--realtime", action="store_true", help="wall-clock timing (not lockstep)")
     run.add_argument("--duration", type=float, help="override the scenario's duration [s]")
     commands.add_parser("list", help="list the built-in scenarios and experiments")

@@ -1,7 +1,9 @@
 """Entry point shared by every node executable (``ros2 run <pkg> <exe> --ros-args …``).
 
 Keeps DDS on loopback unless the caller says otherwise, lets rclpy parse ``--ros-args``, spins
-the node on the chosen executor and turns the outcome into an exit status: 0 when the node
+the node on the executor named by ``STVTOL_EXECUTOR`` (``single``, the default, or ``events``;
+an environment variable because ``ros2 run`` has no executor option) and turns the outcome
+into an exit status: 0 when the node
 finished its run, 1 with the reason on stderr when it failed (bad parameters included), 130 on
 Ctrl-C.
 """
@@ -15,6 +17,11 @@ from collections.abc import Callable, Sequence
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_INTERRUPTED = 130
+#: Environment variable choosing a node process's executor: "single" (rclpy's
+#: SingleThreadedExecutor, the default) or "events" (rclpy.experimental.EventsExecutor).
+EXECUTOR_ENV = "STVTOL_EXECUTOR"
+#: Longest wait [s] of one spin_once before the loop checks shutdown and the end of the run.
+SPIN_TIMEOUT_S = 0.1
 
 
 class RunFinished(Exception):  # noqa: N818 - a control-flow signal, not an error
@@ -35,7 +42,8 @@ def run_node(
 
     ``make_node`` is called after ``rclpy.init`` and may raise ``ValueError`` (bad parameters):
     the message is printed as ``error: …`` and the status is 1. A callback that raises
-    :class:`RunFinished` ends the spin with that status.
+    :class:`RunFinished` (stored by :class:`stvtol_common.node.StvtolNode`) ends the spin with
+    that status; SIGINT/SIGTERM end it with 130.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
@@ -47,14 +55,24 @@ def run_node(
     status = EXIT_OK
     try:
         node = make_node()
+        executor_kind = os.environ.get(EXECUTOR_ENV, executor_kind)
         if executor_kind == "events":
             from rclpy.experimental import EventsExecutor
 
             executor = EventsExecutor()
-        else:
+        elif executor_kind == "single":
             executor = SingleThreadedExecutor()
+        else:
+            raise ValueError(f"{EXECUTOR_ENV}={executor_kind!r}: expected 'single' or 'events'")
         executor.add_node(node)
-        executor.spin()
+        # Short timeouts: Python regains control to see SIGINT/SIGTERM (rclpy shuts the
+        # context down) and the node's run_finished (StvtolNode).
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+            finished = getattr(node, "run_finished", None)
+            if finished is not None:
+                raise finished
+        status = EXIT_INTERRUPTED
     except RunFinished as finished:
         status = finished.status
         stream = sys.stdout if status == EXIT_OK else sys.stderr

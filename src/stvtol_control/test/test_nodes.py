@@ -13,7 +13,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 
-from stvtol_common.entry import RunFinished
 from stvtol_common.qos import lockstep_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
 from stvtol_control.controller_node import ControllerNode
@@ -53,10 +52,11 @@ def spin(executor, nodes, condition=None, seconds=15.0):
     deadline = time.monotonic() + seconds
     finished = None
     while time.monotonic() < deadline:
-        try:
-            executor.spin_once(timeout_sec=0.05)
-        except RunFinished as run_finished:
-            finished = run_finished
+        executor.spin_once(timeout_sec=0.05)
+        # StvtolNode stores a callback's RunFinished instead of raising it into the executor.
+        finished = next((n.run_finished for n in nodes
+                         if getattr(n, "run_finished", None) is not None), None)
+        if finished is not None:
             for _ in range(30):
                 executor.spin_once(timeout_sec=0.01)
             break

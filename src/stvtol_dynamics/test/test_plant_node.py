@@ -14,7 +14,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 
-from stvtol_common.entry import RunFinished
 from stvtol_common.qos import lockstep_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
 from stvtol_dynamics.plant_node import PlantNode
@@ -81,10 +80,13 @@ def trim_command(plant):
 
 def run_until_finished(executor, seconds=20.0):
     deadline = time.monotonic() + seconds
+    nodes = executor.get_nodes()
     while time.monotonic() < deadline:
-        try:
-            executor.spin_once(timeout_sec=0.05)
-        except RunFinished as finished:
+        executor.spin_once(timeout_sec=0.05)
+        # StvtolNode stores the plant's RunFinished instead of raising it into the executor.
+        finished = next((n.run_finished for n in nodes
+                         if getattr(n, "run_finished", None) is not None), None)
+        if finished is not None:
             # The plant waited for acknowledgements; deliver what is queued on our side.
             for _ in range(20):
                 executor.spin_once(timeout_sec=0.01)
