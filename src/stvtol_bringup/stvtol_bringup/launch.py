@@ -34,7 +34,7 @@ from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import RunPlan
 from stvtol_common.entry import EXECUTOR_ENV, RunFinished
 
-#: How long nodes get to exit after SIGINT before SIGKILL [s].
+#: How long nodes get to exit after SIGTERM before SIGKILL [s].
 STOP_TIMEOUT_S = 15.0
 #: Composed mode: wall time to keep spinning after the end, so queued messages are delivered.
 COMPOSED_DRAIN_S = 0.5
@@ -130,14 +130,18 @@ class ProcessGraph:
         return None
 
     def stop(self) -> None:
-        """SIGINT every live node (the recorder after the others), then SIGKILL stragglers."""
+        """SIGTERM every live node (the recorder after the others), then SIGKILL stragglers.
+
+        SIGTERM, not SIGINT: rclpy shuts the node's context down on either, but SIGINT also
+        raises KeyboardInterrupt inside whatever callback is running, which the EventsExecutor
+        logs at FATAL with a traceback before the node exits normally."""
         order = [n for n in self.processes if n != "recorder"] + (
             ["recorder"] if "recorder" in self.processes else [])
         for group in ([n for n in order if n != "recorder"], ["recorder"]):
             live = [self.processes[n] for n in group if n in self.processes
                     and self.processes[n].poll() is None]
             for process in live:
-                process.send_signal(signal.SIGINT)
+                process.send_signal(signal.SIGTERM)
             deadline = time.monotonic() + STOP_TIMEOUT_S
             for process in live:
                 try:
