@@ -5,8 +5,8 @@ Prints (not a test — nothing is asserted):
 
 1. the core closed loop (plant + SCFO + ESMC, no ROS) per tick [µs] and its real-time factor,
    single run and a batch of 100 (per run);
-2. the node graph in lockstep at 200 Hz: composed in one process on a SingleThreadedExecutor
-   and on an EventsExecutor, and one process per node — real-time factors;
+2. the node graph in lockstep at 200 Hz, composed in one process and one process per node, each
+   on rclpy's SingleThreadedExecutor and on its EventsExecutor — real-time factors;
 3. mocap-to-command latency p50/p99 [ms] in real-time mode (from the recorder's receive times:
    each mocap pose to the first actuator command after it);
 4. recorder throughput under a burst (``src/stvtol_bringup/benchmarks/recorder_burst.py``);
@@ -45,7 +45,8 @@ def core_closed_loop(batch: int, seconds: float) -> tuple[float, float]:
     return wall / ticks / batch * 1e6, seconds / wall
 
 
-def graph_rtf(mode: str, seconds: float, realtime: bool = False) -> tuple[float, Path]:
+def graph_rtf(composed: bool, executor_kind: str, seconds: float,
+              realtime: bool = False) -> tuple[float, Path]:
     """Real-time factor of paper_observers through the graph; returns it and the bag."""
     from dataclasses import replace as dc_replace
 
@@ -53,11 +54,11 @@ def graph_rtf(mode: str, seconds: float, realtime: bool = False) -> tuple[float,
     from stvtol_bringup.sim_cli import execute
 
     scenario = dc_replace(load_scenario("paper_observers"), duration_s=seconds)
+    mode = f"{'composed' if composed else 'process'}-{executor_kind}"
     run_dir = Path(tempfile.mkdtemp(prefix=f"stvtol-bench-{mode}-"))
     plan = plan_run(scenario, run_dir, realtime=realtime, output=run_dir / "bag")
     plan.parameters["recorder"]["output"] = str(plan.output)
-    outcome = execute(plan, run_dir, composed=mode != "process",
-                      executor_kind="events" if mode == "events" else "single",
+    outcome = execute(plan, run_dir, composed=composed, executor_kind=executor_kind,
                       show_progress=False)
     if not outcome.ok:
         print(f"    ({mode}: {outcome.reason})")
@@ -106,15 +107,19 @@ def main() -> int:
 
     print(f"2. node graph, paper_observers, lockstep 200 Hz, {seconds:g} s of sim time")
     rtf = {}
-    for mode, name in (("single", "composed, SingleThreadedExecutor"),
-                       ("events", "composed, EventsExecutor"),
-                       ("process", "one process per node")):
-        rtf[mode], _ = graph_rtf(mode, seconds)
-        print(f"   {name:36s} real-time factor {rtf[mode]:5.2f}")
-    print(f"   EventsExecutor / SingleThreadedExecutor: {rtf['events'] / rtf['single']:.2f}×")
+    for composed, executor_kind in ((True, "single"), (True, "events"), (False, "single"),
+                                    (False, "events")):
+        rtf[composed, executor_kind], _ = graph_rtf(composed, executor_kind, seconds)
+        name = f"{'composed' if composed else 'one process per node'}, {executor_kind}"
+        print(f"   {name:36s} real-time factor {rtf[composed, executor_kind]:5.2f}")
+    for composed in (True, False):
+        print(f"   EventsExecutor / SingleThreadedExecutor "
+              f"({'composed' if composed else 'processes'}): "
+              f"{rtf[composed, 'events'] / rtf[composed, 'single']:.2f}×")
 
-    print("3. real-time mode (one process per node): mocap pose → actuator command latency")
-    _, bag = graph_rtf("process", seconds / 2, realtime=True)
+    print("3. real-time mode (one process per node, EventsExecutor): mocap pose → actuator "
+          "command latency")
+    _, bag = graph_rtf(False, "events", seconds / 2, realtime=True)
     p50, p99, count = mocap_to_command_latency(bag)
     print(f"   p50 {p50:.2f} ms, p99 {p99:.2f} ms over {count} mocap samples")
 
