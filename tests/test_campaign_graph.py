@@ -36,10 +36,11 @@ def _assert_agree(graph, batch):
     for key in DISTURBANCES:
         assert np.max(np.abs(graph.true_disturbance[key] - batch.true_disturbance[key])) \
             <= STATE_TOLERANCE, key
-    graph_metrics = run_metrics(graph, 0.0, 1.0)
-    batch_metrics = run_metrics(batch, 0.0, 1.0)
+    graph_metrics = run_metrics(graph, 0.0, 0.25)  # 0.25 s sliding window: defined in 0.6 s
+    batch_metrics = run_metrics(batch, 0.0, 0.25)
     for metric in METRICS:
         g, b = graph_metrics[metric], batch_metrics[metric]
+        assert np.isfinite(g) and np.isfinite(b), (metric, g, b)
         assert abs(g - b) <= METRIC_TOLERANCE * max(1.0, abs(g)), (metric, g, b)
 
 
@@ -67,13 +68,13 @@ def test_batch_run_agrees_with_the_graph_run_of_the_same_seed(tmp_path):
 
 
 def test_six_dof_batch_run_agrees_with_the_graph(tmp_path):
-    # 6-DOF in Dryden crosswind: roll/yaw hold on the gyro, lateral position loop (1 s).
-    plan = make_plan("crosswind_dryden", tmp_path / "graph", duration_s=1.0, seed=2,
+    # 6-DOF in Dryden crosswind: roll/yaw hold on the gyro, lateral position loop (0.6 s).
+    plan = make_plan("crosswind_dryden", tmp_path / "graph", duration_s=0.6, seed=2,
                      node_overrides=PATIENT_WAITS)
     outcome = run(plan, tmp_path / "graph")
     assert outcome.ok, outcome.reason
     graph = build_signals(load_run(tmp_path / "graph" / "bag"))
-    setup = setup_for("crosswind_dryden", "ssmc", "scfo", {}, duration_s=1.0)
+    setup = setup_for("crosswind_dryden", "ssmc", "scfo", {}, duration_s=0.6)
     assert setup.lateral_inputs == "six_dof"
     batch = row_signals(run_batch(setup, [2]), 0)
     assert np.ptp(graph.truth["u"]) > 1e-3

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import time
 
 import pytest
 
@@ -37,24 +38,37 @@ def spec(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def two_workers(spec, tmp_path_factory):
-    from distributed import Client, LocalCluster
+def cluster():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=":0", host="127.0.0.1") as local:
+        yield local
+
+
+@pytest.fixture(scope="module")
+def two_workers(spec, cluster, tmp_path_factory):
+    from distributed import Client
 
     out = tmp_path_factory.mktemp("two")
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", host="127.0.0.1") as cluster, \
-            Client(cluster) as client:
+    with Client(cluster) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
         outcome = run_campaign(spec, out, client=client, show_progress=False)
     return out, outcome
 
 
 @pytest.fixture(scope="module")
-def one_worker_cluster():
-    from distributed import LocalCluster
+def one_worker_cluster(cluster, two_workers):
+    """The same cluster shrunk to one worker (after the 2-worker campaign)."""
+    from distributed import Client
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", host="127.0.0.1") as cluster:
-        yield cluster
+    cluster.scale(1)
+    with Client(cluster) as client:
+        deadline = time.monotonic() + 60.0
+        while len(client.scheduler_info()["workers"]) != 1 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert len(client.scheduler_info()["workers"]) == 1
+    return cluster
 
 
 def test_two_worker_cluster_runs_the_campaign_and_records_failures(two_workers):
