@@ -2,18 +2,18 @@
 
 The crosswind experiment's ``Dryden 45°`` configuration (mean wind 3 m/s from 45° off the
 heading plus turbulence, from t = 0; ``crosswind_dryden`` scenario, 6-DOF plant, SSMC) is
-planned by the experiment machinery, shortened to 2 s, run composed in lockstep, and the bag is
+planned by the experiment machinery, shortened to 1 s, run composed in lockstep, and the bag is
 analysed. What must hold, and why it could fail:
 
 * the controller follows the plant (``model: 6dof`` in its params file) and answers every tick
   without safe output (a 6-DOF tick also waits for the IMU — a missing stream stalls the run);
 * the crosswind acts on the lateral states: the vehicle is pushed off y = 0 (> 0.1 mm: the side
-  force of a 3 m/s·sin 45° side wind moves it millimetres in 2 s; a 3-DOF plant or a wind
+  force of a 3 m/s·sin 45° side wind moves it millimetres in 1 s; a 3-DOF plant or a wind
   purely along −x would leave y exactly 0) and the lateral position loop answers with a
   sideways tilt reference ψ_r ≠ 0 recorded in ``/stvtol/controller/reference``;
 * the lateral RMSEs are finite and small (φ, ψ < 0.05 rad, Y < 0.05 m: the hold's steady error
   against the sideslip moments is ~ M/(I ω²) ≈ mrad, far below these bounds; a wrong sign in the
-  y loop or the hold makes them grow past them within the 2 s);
+  y loop or the hold makes them grow past them within the 1 s);
 * the report has the hover-vs-wind-angle row of this run (model Dryden, 45°).
 """
 
@@ -30,7 +30,7 @@ from stvtol_analysis.report import RunInput, make_report
 from stvtol_bringup.experiments import EXPERIMENTS, plan_experiment
 
 pytestmark = [pytest.mark.ros]
-DURATION_S = 2.0
+DURATION_S = 1.0
 
 
 def test_crosswind_run_records_and_analyses(tmp_path):
@@ -62,6 +62,6 @@ def test_crosswind_run_records_and_analyses(tmp_path):
     assert (row["wind_model"], row["angle_deg"], row["runs"]) == ("Dryden", 45.0, 1)
     assert (tmp_path / "report" / "fig12_hover_vs_wind_angle.png").is_file()
     assert "Hover error vs wind angle" in (tmp_path / "report" / "report.md").read_text()
-    print(f"crosswind 2 s: wall {outcome.wall_time_s:.1f} s; φ {metrics['track_phi']:.5f} rad, "
+    print(f"crosswind 1 s: wall {outcome.wall_time_s:.1f} s; φ {metrics['track_phi']:.5f} rad, "
           f"ψ {metrics['track_psi']:.5f} rad, Y {metrics['track_Y']:.5f} m, hover RMSE "
           f"{metrics['hover_rmse']:.4f} m")

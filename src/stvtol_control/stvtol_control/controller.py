@@ -132,6 +132,11 @@ class FlightController:
                                   hover_lateral_input_gains(model.params, trim.throttle),
                                   self.batch_shape)
         self.lateral_position = LateralPositionLoop(config.lateral_position, self.batch_shape)
+        # ψ_r passes the same prefilter as θ_d (noise of the measured v_y would otherwise go
+        # straight into the hold's reference); the hold tracks (ψ_r, ψ̇_r).
+        self.yaw_filter = SecondOrderPrefilter(
+            np.full(self.batch_shape, config.pitch_prefilter_omega), config.dt,
+            np.zeros(self.batch_shape))
         zeros2 = np.zeros(self.batch_shape + (2,))
         self.position_filter = SecondOrderPrefilter(
             np.full(self.batch_shape + (2,), config.position_prefilter_omega), config.dt, zeros2)
@@ -162,6 +167,7 @@ class FlightController:
         self.pid.reset(0.0)
         self.lateral.integral = np.zeros(shape + (2,))
         self.lateral_position.reset(0.0)
+        self.yaw_filter.reset(np.zeros(shape))
         if command is not None:
             self.last_command = np.broadcast_to(np.asarray(command, float), shape + (4,)).copy()
             c = self.last_command
@@ -247,8 +253,11 @@ class FlightController:
                 lateral_position = np.asarray(inputs.lateral_position, float)
                 if inputs.lateral_setpoint is not None:
                     y_d = np.broadcast_to(np.asarray(inputs.lateral_setpoint, float), y_d.shape)
-                yaw_r = self.lateral_position.step(lateral_position[..., 0],
+                yaw_d = self.lateral_position.step(lateral_position[..., 0],
                                                    lateral_position[..., 1], y_d, dt, integrate)
+                yaw_r, yaw_rate_r, _ = self.yaw_filter.step(yaw_d)
+                rates = rates.copy()
+                rates[..., 1] = rates[..., 1] - yaw_rate_r  # r − ψ̇_r
             errors = angles - np.stack([np.zeros_like(yaw_r), yaw_r], axis=-1)
             lateral = self.lateral.control(errors, rates, dt, integrate)
             lateral_reference = np.stack([y_d, np.zeros_like(yaw_r), yaw_r], axis=-1)

@@ -16,8 +16,10 @@ axis sideways: a rotation ψ about body z moves the nose toward +y (nose_y = sin
 vehicle nothing to push against a side force, so in a crosswind it drifts downwind without
 bound. :class:`LateralPositionLoop` mirrors the horizontal x loop (same gains, same
 anti-windup): ψ_r = sat((k_y e_y + k_v e_v + k_i ∫e_y)/g, tilt_limit) with e_y = y_d − y,
-e_v = −v_y [m, m/s]. It is on by default in the 6-DOF controller and can be switched off
-(``lateral_position_loop: false``), which gives the DESIGN's literal "hold zero".
+e_v = −v_y [m, m/s], then the pitch command's prefilter (ω = 15 rad/s) gives (ψ_r, ψ̇_r)
+for the hold (the controller does that). It is on by default in the 6-DOF controller and can
+be switched off (``lateral_position_loop: false``), which gives the DESIGN's literal "hold
+zero".
 """
 
 from __future__ import annotations

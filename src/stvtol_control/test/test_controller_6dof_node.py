@@ -114,7 +114,9 @@ def test_six_dof_controller_holds_roll_and_y_and_refuses_a_nan_gyro(ros_context)
         o = reference.pose.pose.orientation
         quaternion = np.array([o.x, o.y, o.z, o.w])
         _, yaw_r = roll_yaw_errors(quaternion)
-        assert yaw_r < -0.01  # ≈ −k_y·0.3/g = −0.03 rad at first, growing with ∫e_y
+        # ψ_d ≈ −k_y·0.3/g = −0.03 rad (growing with ∫e_y) through the ω = 15 rad/s prefilter:
+        # after 0.1 s its step response is 1 − (1 + ωt)e^{−ωt} = 0.44 → ψ_r ≈ −0.013 rad.
+        assert yaw_r < -0.008
         # θ_r is still the nose pitch of the reference attitude.
         assert abs(float(quaternion_to_pitch(quaternion)) - TRIM_PITCH) < 0.05
     finally:
