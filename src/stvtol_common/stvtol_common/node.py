@@ -20,11 +20,15 @@ RunFinished` raised inside it is stored in :attr:`StvtolNode.run_finished` inste
 propagating into the executor: rclpy's EventsExecutor logs any callback exception at FATAL
 with a traceback before re-raising it, which made every normal end of a run look like a crash.
 The spin loops (:func:`stvtol_common.entry.run_node`, the composed graph) check the attribute.
+
+A publisher's first sample waits (≤ 1 s) until the DDS writer has matched every subscription
+the ROS graph shows on its topic — see :meth:`StvtolNode._match_before_first_publish`.
 """
 
 from __future__ import annotations
 
 import functools
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -32,6 +36,10 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node
 
 from stvtol_common.entry import RunFinished
+
+#: Longest wait [s] of a publisher's first sample for its writer to match the graph's readers
+#: (a reader whose QoS can never match would otherwise hold it forever).
+FIRST_PUBLISH_MATCH_TIMEOUT_S = 1.0
 
 
 class StvtolNode(Node):
@@ -58,7 +66,31 @@ class StvtolNode(Node):
         """As :meth:`rclpy.node.Node.create_publisher`; no default event handlers."""
         if event_callbacks is None:
             event_callbacks = PublisherEventCallbacks(use_default_callbacks=False)
-        return super().create_publisher(*args, event_callbacks=event_callbacks, **kwargs)
+        publisher = super().create_publisher(*args, event_callbacks=event_callbacks, **kwargs)
+        self._match_before_first_publish(publisher)
+        return publisher
+
+    def _match_before_first_publish(self, publisher: Any) -> None:
+        """Hold the publisher's first sample until its DDS writer has matched every reader the
+        graph shows on the topic (at most FIRST_PUBLISH_MATCH_TIMEOUT_S).
+
+        Discovery is not symmetric: the ROS graph (what the runner's start gate sees) can list
+        a subscription before this writer has matched it, and a volatile sample published in
+        that window never reaches it — in lockstep the tick that sample belonged to then stalls
+        the whole run. Only the first publish waits; later ones go straight through.
+        """
+        publish = publisher.publish
+
+        def first_publish(message: Any) -> None:
+            publisher.publish = publish  # from now on the plain bound method
+            deadline = time.monotonic() + FIRST_PUBLISH_MATCH_TIMEOUT_S
+            while (publisher.get_subscription_count()
+                   < self.count_subscribers(publisher.topic_name)
+                   and time.monotonic() < deadline):
+                time.sleep(0.002)
+            publish(message)
+
+        publisher.publish = first_publish
 
     def create_subscription(self, *args: Any, event_callbacks: Any = None,
                             **kwargs: Any) -> Any:

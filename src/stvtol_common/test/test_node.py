@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -40,3 +42,33 @@ def test_explicit_event_callbacks_are_kept(ros_context):
         assert subscription.event_handlers
     finally:
         lean.destroy_node()
+
+
+@pytest.mark.ros
+def test_first_sample_waits_for_the_writer_to_match_a_new_reader(ros_context):
+    # Reader and writer created back to back and the sample published at once: a volatile
+    # sample sent before the writer has matched the reader would be lost for good.
+    from rclpy.executors import SingleThreadedExecutor
+
+    talker = StvtolNode("talker", context=ros_context)
+    listener = StvtolNode("listener", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(listener)
+    try:
+        received: list[str] = []
+        listener.create_subscription(String, "/first", lambda m: received.append(m.data),
+                                     lockstep_qos())
+        publisher = talker.create_publisher(String, "/first", lockstep_qos())
+        deadline = time.monotonic() + 5.0
+        while talker.count_subscribers("/first") < 1 and time.monotonic() < deadline:
+            time.sleep(0.001)  # the graph shows the reader; the writer may not have matched it
+        publisher.publish(String(data="tick 0"))
+        assert publisher.get_subscription_count() == 1
+        deadline = time.monotonic() + 5.0
+        while not received and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert received == ["tick 0"]
+    finally:
+        executor.shutdown()
+        talker.destroy_node()
+        listener.destroy_node()
