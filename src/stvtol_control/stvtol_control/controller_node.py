@@ -329,6 +329,7 @@ class ControllerNode(StvtolNode):
             reason = (f"odometry stale: newest is {(now_ns - self.latest.stamp_ns) * 1e-9:.3f} s"
                       f" old (timeout {self.config['odom_timeout_s']:g} s)")
         output = None
+        reference = None
         if reason is None:
             try:
                 estimate = disturbance = None
@@ -367,14 +368,16 @@ class ControllerNode(StvtolNode):
                                       attitude_with_roll_yaw(ref[4], roll_r, yaw_r))
                 if np.any(output.lateral_limited):
                     self.counters["lateral_limited_ticks"] += 1
-            self.reference_pub.publish(reference)
         else:
             reason = reason or "non-finite command"
             command = self.core.last_command  # held: last valid command (or the trim)
             self.counters["safe_output_ticks"] += 1
             self.get_logger().warning(f"tick {tick}: safe output (last valid command held): "
                                       f"{reason}", throttle_duration_sec=LOG_THROTTLE_S)
+        # The command first: the plant's next tick waits for it, nothing waits for the reference.
         self.command_pub.publish(joint_state(stamp, command))
+        if reference is not None:
+            self.reference_pub.publish(reference)
         self.counters["commands"] += 1
         safe = reason is not None
         if safe != self.safe_active or tick % 200 == 0:

@@ -435,7 +435,11 @@ class PlantNode(StvtolNode):
 
     # -- outputs ---------------------------------------------------------------------------
     def _publish_tick(self, truth: GroundTruth | None = None) -> None:
-        """Publish /clock, ground truth and IMU of the current state, stamped t_k."""
+        """Publish /clock, ground truth and IMU of the current state, stamped t_k.
+
+        /clock first, so a node on sim time has moved to t_k before data stamped t_k reach it
+        (the wind nodes stamp their status with their clock); then the ground truth, which
+        starts the longest branch of the tick (mocap emulator → bridge → observer)."""
         tick = self.mailbox.current_tick
         stamp = self.tick_clock.stamp(tick)
         self.clock_pub.publish(ClockMessage(clock=stamp))
