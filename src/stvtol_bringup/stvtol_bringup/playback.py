@@ -99,7 +99,8 @@ class BagSource:
             )
         self.topics = topics
         self.first_ns = int(self.reader.start_time)
-        self.last_ns = int(self.reader.end_time)
+        # rosbags' end_time is exclusive (the last message's time + 1 ns).
+        self.last_ns = int(self.reader.end_time) - 1
 
     def begin_ns(self, start_offset_s: float) -> int:
         """Bag time at which playback starts [ns]."""

@@ -52,6 +52,8 @@ def test_source_selection_remapping_and_offset(tmp_path):
     items = list(source.items(start_offset_s=0.5))
     assert [i.bag_time_ns for i in items] == [T0 + k * STEP for k in range(3, COUNT)]
     assert {i.topic for i in items} == {"/replay/setpoint"}
+    # The bag's span is that of its messages (the last one is a /clock at +1 ns).
+    assert (source.first_ns, source.last_ns) == (T0, T0 + (COUNT - 1) * STEP + 1)
     assert [i.data for i in items] == setpoints[3:]
     everything = BagSource(bag, exclude=["/clock"])
     assert set(everything.topics) == {"/stvtol/setpoint", "/stvtol/run/info"}
