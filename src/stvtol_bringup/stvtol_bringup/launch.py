@@ -32,7 +32,8 @@ from rclpy.executors import ExternalShutdownException
 from stvtol_bringup.graph import NODES
 from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import RunPlan
-from stvtol_common.entry import EXECUTOR_ENV, RunFinished
+from stvtol_common.entry import EXECUTOR_ENV
+from stvtol_common.node import first_run_finished
 
 #: How long nodes get to exit after SIGTERM before SIGKILL [s].
 STOP_TIMEOUT_S = 15.0
@@ -191,19 +192,17 @@ class ComposedGraph:
         return self.outcome
 
     def spin_once(self, executor: Any, timeout: float) -> None:
-        """Spin once, turning the plant's ``RunFinished`` or any node's exception into the
-        run's outcome."""
+        """Spin once, turning the plant's ``RunFinished`` (stored by StvtolNode) or any node's
+        exception into the run's outcome."""
         try:
             executor.spin_once(timeout_sec=timeout)
-            for node in self.nodes.values():
-                finished = getattr(node, "run_finished", None)
-                if finished is not None and self.outcome is None:
-                    self.outcome = RunOutcome(finished.status, finished.reason)
-        except RunFinished as finished:
-            self.outcome = RunOutcome(finished.status, finished.reason)
         except Exception as error:  # noqa: BLE001 - a node died: report which and why
             self.outcome = RunOutcome(1, f"node '{self.node_of(error)}' failed: "
                                          f"{type(error).__name__}: {error}")
+            return
+        finished = first_run_finished(self.nodes.values())
+        if finished is not None and self.outcome is None:
+            self.outcome = RunOutcome(finished.status, finished.reason)
 
     def stop(self) -> None:
         """Close every node (the recorder last, so its bag is complete)."""

@@ -49,6 +49,8 @@ def run_node(
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    from stvtol_common.node import first_run_finished
+
     args = list(sys.argv if argv is None else argv)
     rclpy.init(args=args)
     node = None
@@ -69,8 +71,7 @@ def run_node(
         # context down) and the node's run_finished (StvtolNode).
         while rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-            finished = getattr(node, "run_finished", None)
-            if finished is not None:
+            if (finished := first_run_finished([node])) is not None:
                 raise finished
         status = EXIT_INTERRUPTED
     except RunFinished as finished:

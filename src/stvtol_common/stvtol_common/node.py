@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import functools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -107,3 +107,9 @@ class StvtolNode(Node):
         """As :meth:`rclpy.node.Node.create_timer`; RunFinished is caught (see above)."""
         return super().create_timer(timer_period_sec, self._catching_run_finished(callback),
                                     *args, **kwargs)
+
+
+def first_run_finished(nodes: Iterable[object]) -> RunFinished | None:
+    """The first ``run_finished`` recorded by any of ``nodes`` (plain rclpy nodes have none)."""
+    return next((finished for node in nodes
+                 if (finished := getattr(node, "run_finished", None)) is not None), None)

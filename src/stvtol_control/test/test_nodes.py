@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 
+from stvtol_common.node import first_run_finished
 from stvtol_common.qos import lockstep_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
 from stvtol_control.controller_node import ControllerNode
@@ -54,8 +55,7 @@ def spin(executor, nodes, condition=None, seconds=15.0):
     while time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
         # StvtolNode stores a callback's RunFinished instead of raising it into the executor.
-        finished = next((n.run_finished for n in nodes
-                         if getattr(n, "run_finished", None) is not None), None)
+        finished = first_run_finished(nodes)
         if finished is not None:
             for _ in range(30):
                 executor.spin_once(timeout_sec=0.01)

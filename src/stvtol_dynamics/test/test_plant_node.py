@@ -14,6 +14,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 
+from stvtol_common.node import first_run_finished
 from stvtol_common.qos import lockstep_qos
 from stvtol_common.timing import TickClock, stamp_to_nanoseconds
 from stvtol_dynamics.plant_node import PlantNode
@@ -84,8 +85,7 @@ def run_until_finished(executor, seconds=20.0):
     while time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
         # StvtolNode stores the plant's RunFinished instead of raising it into the executor.
-        finished = next((n.run_finished for n in nodes
-                         if getattr(n, "run_finished", None) is not None), None)
+        finished = first_run_finished(nodes)
         if finished is not None:
             # The plant waited for acknowledgements; deliver what is queued on our side.
             for _ in range(20):
