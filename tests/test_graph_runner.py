@@ -152,3 +152,73 @@ def test_ctrl_c_stops_every_node_and_leaves_a_complete_bag(tmp_path):
     assert (run_dir / "bag" / "metadata.yaml").is_file()
     leftovers = subprocess.run(["pgrep", "-f", str(run_dir)], capture_output=True, text=True)
     assert leftovers.stdout.strip() == ""  # no node of this run is still alive
+
+
+def test_concurrent_runs_give_the_bags_of_runs_one_after_another(tmp_path):
+    """Two process graphs at once (``jobs=2``), each in a domain of its own, record what the
+    same plans record one at a time: no cross-talk, and load does not change lockstep."""
+    from stvtol_bringup.experiments import EXPERIMENTS, run_experiment
+
+    experiment = EXPERIMENTS["paper_observers"]
+    bags = {}
+    for mode, composed, jobs in (("sequential", True, 1), ("concurrent", False, 2)):
+        started = []
+
+        def execute(plan, run_dir, composed=composed, started=started, **slot):
+            started.append(slot.get("domain_id"))
+            return run(plan, run_dir, composed=composed, executor_kind="events", **slot)
+
+        runs, report = run_experiment(experiment, tmp_path / mode, execute, seeds=[2],
+                                      duration_s=1.0, report=False, jobs=jobs)
+        assert [r.outcome.ok for r in runs] == [True] * 3, [r.outcome.reason for r in runs]
+        assert report is None
+        if jobs > 1:  # each run in a reserved domain; two runs at a time used two domains
+            assert None not in started and len(set(started)) == 2
+        bags[mode] = {r.configuration.label: payloads(r.bag, canonical=True) for r in runs}
+    for label, sequential in bags["sequential"].items():
+        concurrent = bags["concurrent"][label]
+        assert set(sequential) == set(concurrent)
+        assert len(concurrent["/stvtol/ground_truth/odom"]) == 200  # none lost, none foreign
+        for topic, messages in sequential.items():
+            if topic in ("/stvtol/mocap/status", "/stvtol/controller/status"):
+                continue  # arrival-order diagnostics (see test_process_mode_equals_composed_mode)
+            assert messages == concurrent[topic], f"{label}: {topic} differs"
+
+
+def test_ctrl_c_stops_concurrent_runs_and_starts_no_more(tmp_path):
+    """SIGINT to ``stvtol-sim experiment --jobs 2``: both running graphs stop with complete
+    bags, the third configuration never starts, exit 130, no node left."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = tmp_path / "bags"
+    sim = Path(sys.executable).with_name("stvtol-sim")
+    process = subprocess.Popen(
+        [str(sim), "experiment", "paper_observers", "--seeds", "1", "--duration", "60",
+         "--jobs", "2", "--executor", "events", "--no-figures", "--root", str(root)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+    bag_dirs = [root / "paper_observers" / f"ssmc_{observer}_seed1" / "bag"
+                for observer in ("scfo", "lesof")]
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        sizes = [sum(f.stat().st_size for f in bag.glob("*.mcap")) for bag in bag_dirs
+                 if bag.is_dir()]
+        if len(sizes) == 2 and min(sizes) > 100_000:
+            break
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    output, _ = process.communicate(timeout=90)
+    assert process.returncode == 130, output[-3000:]
+    for label in ("SCFO", "LESOF"):
+        assert f"error: {label} seed 1: interrupted (Ctrl-C)" in output, output[-3000:]
+    assert "[paper_observers] LESO seed 1" not in output  # never started
+    assert "Publisher already registered" not in output  # one runner node name per row
+    for bag in bag_dirs:
+        recorded = payloads(bag)  # complete MCAP, summary included
+        assert len(recorded["/stvtol/ground_truth/odom"]) > 10
+        assert (bag / "metadata.yaml").is_file()
+    leftovers = subprocess.run(["pgrep", "-f", str(root)], capture_output=True, text=True)
+    assert leftovers.stdout.strip() == ""

@@ -17,8 +17,12 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from stvtol_bringup.experiments import EXPERIMENTS, run_experiment
+from stvtol_bringup.experiments import EXPERIMENTS, run_experiments
 from stvtol_bringup.sim_cli import execute
+
+#: Graphs at once: the 2-core machine has idle time while one process graph's messages travel the
+#: tick chain; a third graph would only compete for the same cores (README, *Speed*).
+DEFAULT_JOBS = 2
 
 #: DESIGN.md §10: the paper's figures.
 PAPER_FAWG = {"hover_total": -33.0, "hover_rmse": (0.65, 0.42), "hover_max": -27.0}
@@ -88,15 +92,21 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="all nodes in one process (faster; default: one process per node)")
     parser.add_argument("--executor", choices=("events", "single"), default="events",
                         help="rclpy executor of every node (default: events)")
+    parser.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
+                        help="graphs running at once, each in a ROS domain of its own "
+                             f"(default: {DEFAULT_JOBS}; 1 = one run after another)")
     args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs must be at least 1, got {args.jobs}")
     started = time.monotonic()
+    results = run_experiments(
+        [EXPERIMENTS[name] for name in ("paper_fawg_hover", "paper_observers")], args.root,
+        lambda plan, run_dir, **slot: execute(plan, run_dir, composed=args.composed,
+                                              executor_kind=args.executor, **slot),
+        args.seeds, jobs=args.jobs)
     reports = {}
     failed = 0
-    for name in ("paper_fawg_hover", "paper_observers"):
-        runs, report = run_experiment(
-            EXPERIMENTS[name], args.root,
-            lambda plan, run_dir: execute(plan, run_dir, composed=args.composed,
-                                                executor_kind=args.executor), args.seeds)
+    for name, (runs, report) in results.items():
         failed += sum(not run.outcome.ok for run in runs)
         reports[name] = report
         if report is not None:
@@ -105,4 +115,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(headline(reports["paper_fawg_hover"], reports["paper_observers"]))
     print(f"\nstvtol-demo finished in {time.monotonic() - started:.0f} s "
           f"({failed} failed run(s))")
+    if any(run.outcome.status == 130 for runs, _ in results.values() for run in runs):
+        return 130
     return 1 if failed or None in reports.values() else 0

@@ -16,19 +16,29 @@ Each configuration runs over the seeds (the scenario's list unless given); the r
 seeds, so comparisons are paired. Bags go to ``<root>/<scenario>/<controller>_<observer>_seed<N>``,
 the report (Markdown, CSV tables like the paper's Tables 2–4, PNG figures) to
 ``<root>/<experiment>/report`` by :func:`stvtol_analysis.report.make_report`.
+
+:func:`run_experiments` can run several graphs at once (``jobs``), each in a ROS domain of its
+own: lockstep results do not depend on the machine's load, and one process graph leaves part of
+the 2 cores idle while its messages travel the tick chain (see the README's *Speed*).
 """
 
 from __future__ import annotations
 
 import math
+import queue
 import re
+import threading
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
 from stvtol_bringup.launch import RunOutcome
 from stvtol_bringup.scenario import RunPlan, Scenario, load_scenario, plan_run
+from stvtol_common.domain import reserve_domain_id
 
 
 @dataclass(frozen=True)
@@ -157,39 +167,148 @@ def plan_experiment(
     return plans
 
 
-def run_experiment(
-    experiment: Experiment,
-    root: Path,
-    execute: Callable[[RunPlan, Path], RunOutcome],
-    seeds: Sequence[int] | None = None,
-    duration_s: float | None = None,
-    report: bool = True,
-    figures: bool = True,
-) -> tuple[list[ExperimentRun], object | None]:
-    """Run every configuration × seed with ``execute`` and (if all completed) report.
+#: Runs one planned graph: ``execute(plan, run_dir, **slot)`` → its outcome. ``slot`` is empty
+#: when runs go one after another; when several go at once it holds the run's ``domain_id`` (a
+#: ROS domain of its own), ``progress_position`` (the row of its progress bar) and ``stop`` (set
+#: on Ctrl-C), which the callable hands on to :func:`stvtol_bringup.sim_cli.execute`.
+Execute = Callable[..., RunOutcome]
 
-    Returns the runs and the :class:`stvtol_analysis.report.Report` (None when a run failed or
-    ``report`` is False). A failed run does not stop the others; it is left out of the report
-    and named in the outcome.
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run to execute: which experiment and configuration it belongs to, and where."""
+
+    experiment: str
+    configuration: Configuration
+    plan: RunPlan
+    run_dir: Path
+
+
+def _announce(item: PlannedRun) -> None:
+    tqdm.write(f"[{item.experiment}] {item.configuration.label} seed {item.plan.seed}")
+
+
+def _finished(item: PlannedRun, outcome: RunOutcome) -> ExperimentRun:
+    status = "done" if outcome.ok else "FAILED"
+    prefix = f"[{item.experiment}] {item.configuration.label} seed {item.plan.seed} "
+    tqdm.write(f"    {prefix}{status}: {outcome.reason} (wall {outcome.wall_time_s:.1f} s, "
+               f"RTF {outcome.real_time_factor:.2f})")
+    return ExperimentRun(item.configuration, item.plan, item.run_dir, outcome)
+
+
+def run_plans(items: Sequence[PlannedRun], execute: Execute, jobs: int = 1) -> list[ExperimentRun]:
+    """Execute every planned run, ``jobs`` at a time; the finished runs in ``items`` order.
+
+    Lockstep runs do not depend on the machine's load, so running several at once changes
+    their wall time, not their bags. Each concurrent run gets a ROS domain reserved for it
+    (:func:`stvtol_common.domain.reserve_domain_id`) whatever ``ROS_DOMAIN_ID`` says, so the
+    graphs never see each other. A failed run does not stop the others; Ctrl-C (a run ending
+    with status 130) starts no further runs.
     """
-    runs = []
-    for configuration, plan, run_dir in plan_experiment(experiment, root, seeds, duration_s):
-        print(f"[{experiment.name}] {configuration.label} seed {plan.seed}", flush=True)
-        outcome = execute(plan, run_dir)
-        status = "done" if outcome.ok else "FAILED"
-        print(f"    {status}: {outcome.reason} (wall {outcome.wall_time_s:.1f} s, "
-              f"RTF {outcome.real_time_factor:.2f})", flush=True)
-        runs.append(ExperimentRun(configuration, plan, run_dir, outcome))
-        if outcome.status == 130:  # Ctrl-C ends the whole experiment, not just this run
-            return runs, None
-    if not report:
-        return runs, None
+    if jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
+    if jobs == 1:
+        runs = []
+        for item in items:
+            _announce(item)
+            runs.append(_finished(item, execute(item.plan, item.run_dir)))
+            if runs[-1].outcome.status == 130:  # Ctrl-C ends the whole batch, not just this run
+                break
+        return runs
+    reservations = [reserve_domain_id() for _ in range(min(jobs, len(items)))]
+    free_slots: queue.SimpleQueue[int] = queue.SimpleQueue()
+    for slot in range(len(reservations)):
+        free_slots.put(slot)
+    stop = threading.Event()
+
+    def work(item: PlannedRun) -> ExperimentRun | None:
+        if stop.is_set():
+            return None
+        slot = free_slots.get()
+        try:
+            _announce(item)
+            outcome = execute(item.plan, item.run_dir, domain_id=reservations[slot].domain_id,
+                              progress_position=slot, stop=stop)
+        finally:
+            free_slots.put(slot)
+        if outcome.status == 130:
+            stop.set()
+        return _finished(item, outcome)
+
+    try:
+        with ThreadPoolExecutor(max_workers=len(reservations)) as pool:
+            futures = [pool.submit(work, item) for item in items]
+            try:
+                done = [future.result() for future in futures]
+            except KeyboardInterrupt:
+                stop.set()  # the running runs stop their nodes and close their bags
+                done = [future.result() for future in futures]
+    finally:
+        for reservation in reservations:
+            reservation.release()
+    return [run for run in done if run is not None]
+
+
+def report_experiment(experiment: Experiment, runs: Sequence[ExperimentRun], root: Path,
+                      figures: bool = True) -> object | None:
+    """The :class:`stvtol_analysis.report.Report` of the experiment's completed runs (written
+    to ``<root>/<experiment>/report``); None when its baseline has no completed run."""
     from stvtol_analysis.report import RunInput, make_report
 
     inputs = [RunInput(run.bag, run.configuration.label) for run in runs if run.outcome.ok]
     labels = {run.configuration.label for run in runs if run.outcome.ok}
     if not inputs or experiment.baseline not in labels:
-        return runs, None
-    result = make_report(inputs, root / experiment.name / "report", experiment.baseline,
-                         experiment.t_start_s, figures=figures)
-    return runs, result
+        return None
+    return make_report(inputs, root / experiment.name / "report", experiment.baseline,
+                       experiment.t_start_s, figures=figures)
+
+
+def run_experiments(
+    experiments: Sequence[Experiment],
+    root: Path,
+    execute: Execute,
+    seeds: Sequence[int] | None = None,
+    duration_s: float | None = None,
+    report: bool = True,
+    figures: bool = True,
+    jobs: int = 1,
+) -> dict[str, tuple[list[ExperimentRun], object | None]]:
+    """Run every configuration × seed of every experiment (``jobs`` at a time, longest plans
+    first when concurrent) and report each experiment; {name: (runs, report)}.
+
+    A report is None when ``report`` is False, the batch was interrupted, or the experiment's
+    baseline has no completed run. A failed run is left out of its report and named in its
+    outcome.
+    """
+    items = [PlannedRun(experiment.name, configuration, plan, run_dir)
+             for experiment in experiments
+             for configuration, plan, run_dir in plan_experiment(experiment, root, seeds,
+                                                                 duration_s)]
+    if jobs > 1:  # longest first: the last runs to start are the short ones
+        items.sort(key=lambda item: -item.plan.scenario.duration_s)
+    runs = run_plans(items, execute, jobs)
+    interrupted = any(run.outcome.status == 130 for run in runs)
+    experiment_of = {item.run_dir: item.experiment for item in items}
+    results = {}
+    for experiment in experiments:
+        own = [run for run in runs if experiment_of[run.run_dir] == experiment.name]
+        made = None
+        if report and not interrupted:
+            made = report_experiment(experiment, own, root, figures)
+        results[experiment.name] = (own, made)
+    return results
+
+
+def run_experiment(
+    experiment: Experiment,
+    root: Path,
+    execute: Execute,
+    seeds: Sequence[int] | None = None,
+    duration_s: float | None = None,
+    report: bool = True,
+    figures: bool = True,
+    jobs: int = 1,
+) -> tuple[list[ExperimentRun], object | None]:
+    """One experiment's runs and report (see :func:`run_experiments`)."""
+    return run_experiments([experiment], root, execute, seeds, duration_s, report, figures,
+                           jobs)[experiment.name]

@@ -21,6 +21,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 import traceback
 from dataclasses import dataclass
@@ -93,8 +94,9 @@ class ProcessGraph:
     """Each node in its own process."""
 
     def __init__(self, plan: RunPlan, parameter_files: dict[str, Path], log_dir: Path,
-                 executor_kind: str = "single") -> None:
+                 executor_kind: str = "single", domain_id: int | None = None) -> None:
         self.plan = plan
+        self.domain_id = domain_id
         self.parameter_files = parameter_files
         self.log_dir = log_dir
         self.executor_kind = executor_kind
@@ -106,6 +108,8 @@ class ProcessGraph:
         environment = dict(os.environ)
         environment.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         environment["PYTHONUNBUFFERED"] = "1"
+        if self.domain_id is not None:
+            environment["ROS_DOMAIN_ID"] = str(self.domain_id)
         environment[EXECUTOR_ENV] = self.executor_kind  # read by stvtol_common.entry.run_node
         for name in self.plan.parameters:
             spec = NODES[name]
@@ -223,8 +227,13 @@ def supervise(
     executor: Any,
     start_timeout_s: float = 60.0,
     run_timeout_s: float | None = None,
+    stop: threading.Event | None = None,
 ) -> RunOutcome:
-    """Gate, run and stop ``graph``; returns how the run ended."""
+    """Gate, run and stop ``graph``; returns how the run ended.
+
+    ``stop`` ends the run like Ctrl-C once set: how a run in a worker thread, which never sees
+    KeyboardInterrupt, is interrupted (:func:`stvtol_bringup.experiments.run_plans`).
+    """
     started = time.monotonic()
     deadline = started + start_timeout_s
     outcome: RunOutcome | None = None
@@ -233,6 +242,8 @@ def supervise(
     try:
         graph.start()
         while outcome is None:
+            if stop is not None and stop.is_set():
+                raise KeyboardInterrupt
             spin(executor, 0.02)
             outcome = graph.poll()
             if outcome is not None:

@@ -37,8 +37,12 @@ class RunnerNode(StvtolNode):
 
     def __init__(self, parameters: Mapping[str, Mapping[str, Any]], run_info: dict,
                  duration_s: float, show_progress: bool = True, settle_s: float = 2.0,
+                 progress_label: str | None = None, progress_position: int | None = None,
                  **kwargs: object) -> None:
-        super().__init__("stvtol_sim", **kwargs)
+        # Runs side by side in one process (progress rows) need distinct names: rcl keeps one
+        # /rosout publisher per node name and process.
+        super().__init__("stvtol_sim" if progress_position is None
+                         else f"stvtol_sim_{progress_position}", **kwargs)
         self.expected_nodes = set(parameters)
         self.expected_pairs = expected_subscriptions(parameters)
         self.run_info_text = yaml.safe_dump(run_info, sort_keys=True)
@@ -50,9 +54,11 @@ class RunnerNode(StvtolNode):
         self.wall_start: float | None = None
         self._last_pairs: frozenset | None = None
         self._stable_since = time.monotonic()
+        # progress_label/position: one bar per row when several runs go at once.
         self.bar = tqdm(total=round(duration_s, 3), unit="sim s", disable=not show_progress,
                         bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}{postfix}]",
-                        dynamic_ncols=True, mininterval=0.25)
+                        dynamic_ncols=True, mininterval=0.25, desc=progress_label,
+                        position=progress_position, leave=progress_position is None)
         # Progress from the plant's status (every status_period_s of sim time, and at the end),
         # not from /clock: one message per sim second instead of one per tick.
         self.create_subscription(DiagnosticArray, PLANT_STATUS, self._on_plant_status,

@@ -18,6 +18,7 @@ import os
 import shutil
 import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -52,24 +53,34 @@ def execute(
     show_progress: bool = True,
     start_timeout_s: float = 60.0,
     run_timeout_s: float | None = None,
+    domain_id: int | None = None,
+    progress_position: int | None = None,
+    stop: threading.Event | None = None,
 ) -> RunOutcome:
     """Run one planned graph in a ROS context of its own; returns the outcome.
 
-    Uses ``ROS_DOMAIN_ID`` when set (tests, campaigns), else reserves a free domain.
+    The graph runs in ROS domain ``domain_id``; when None, ``ROS_DOMAIN_ID`` when set (tests,
+    campaigns), else a free domain is reserved for the run. ``os.environ`` is not changed, so
+    several runs can go at once from threads, each in a domain of its own
+    (:func:`stvtol_bringup.experiments.run_plans`); ``progress_position`` is then the row of
+    the run's progress bar, and setting ``stop`` interrupts the run as Ctrl-C would.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    signal.signal(signal.SIGTERM, _raise_interrupt)  # SIGTERM stops a run like Ctrl-C
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise_interrupt)  # SIGTERM stops a run like Ctrl-C
     reservation = None
-    if "ROS_DOMAIN_ID" not in os.environ:
+    if domain_id is None and "ROS_DOMAIN_ID" in os.environ:
+        domain_id = int(os.environ["ROS_DOMAIN_ID"])
+    elif domain_id is None:
         reservation = reserve_domain_id()
-        os.environ["ROS_DOMAIN_ID"] = str(reservation.domain_id)
+        domain_id = reservation.domain_id
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 
     parameter_files = prepare_run_directory(plan, run_dir)
     context = Context()
-    rclpy.init(context=context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    rclpy.init(context=context, domain_id=domain_id)
     try:
         if executor_kind == "events":
             from rclpy.experimental import EventsExecutor
@@ -78,7 +89,10 @@ def execute(
         else:
             executor = SingleThreadedExecutor(context=context)
         runner = RunnerNode(plan.parameters, plan.run_info(), plan.scenario.duration_s,
-                            show_progress=show_progress, context=context)
+                            show_progress=show_progress, context=context,
+                            progress_label=None if progress_position is None
+                            else f"{plan.scenario.name} {plan.display_label or plan.label}",
+                            progress_position=progress_position)
         executor.add_node(runner)
         if composed:
             graph = ComposedGraph(plan, parameter_files, context)
@@ -91,8 +105,9 @@ def execute(
 
             graph.start = start_and_add  # type: ignore[method-assign]
         else:
-            graph = ProcessGraph(plan, parameter_files, run_dir / "logs", executor_kind)
-        outcome = supervise(plan, graph, runner, executor, start_timeout_s, run_timeout_s)
+            graph = ProcessGraph(plan, parameter_files, run_dir / "logs", executor_kind,
+                                 domain_id)
+        outcome = supervise(plan, graph, runner, executor, start_timeout_s, run_timeout_s, stop)
         executor.remove_node(runner)
         runner.destroy_node()
         executor.shutdown()
@@ -100,7 +115,6 @@ def execute(
         rclpy.shutdown(context=context)
         if reservation is not None:
             reservation.release()
-            del os.environ["ROS_DOMAIN_ID"]
     return outcome
 
 
@@ -133,16 +147,23 @@ def _parser() -> argparse.ArgumentParser:
     experiment.add_argument("--composed", action="store_true")
     experiment.add_argument("--duration", type=float, help="override the duration [s]")
     experiment.add_argument("--no-figures", action="store_true")
+    experiment.add_argument("--executor", choices=("single", "events"), default="single")
+    experiment.add_argument("--jobs", type=int, default=1,
+                            help="graphs running at once, each in a ROS domain of its own")
     return parser
 
 
 def run_experiment_command(args: argparse.Namespace) -> int:
     """``stvtol-sim experiment``: every configuration × seed, then the report."""
     experiment = EXPERIMENTS[args.name]
+    if args.jobs < 1:
+        print(f"error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
+        return 1
     runs, report = run_experiment(
         experiment, args.root,
-        lambda plan, run_dir: execute(plan, run_dir, composed=args.composed),
-        args.seeds, args.duration, figures=not args.no_figures)
+        lambda plan, run_dir, **slot: execute(plan, run_dir, composed=args.composed,
+                                              executor_kind=args.executor, **slot),
+        args.seeds, args.duration, figures=not args.no_figures, jobs=args.jobs)
     failed = [run for run in runs if not run.outcome.ok]
     for run in failed:
         print(f"error: {run.configuration.label} seed {run.plan.seed}: {run.outcome.reason}",
@@ -150,6 +171,8 @@ def run_experiment_command(args: argparse.Namespace) -> int:
     if report is not None:
         print(report.summary())
         print(f"report: {args.root / experiment.name / 'report' / 'report.md'}")
+    if any(run.outcome.status == 130 for run in runs):
+        return 130
     return 1 if failed or report is None else 0
 
 

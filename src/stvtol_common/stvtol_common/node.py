@@ -23,6 +23,11 @@ The spin loops (:func:`stvtol_common.entry.run_node`, the composed graph) check 
 
 A publisher's first sample waits (≤ 1 s) until the DDS writer has matched every subscription
 the ROS graph shows on its topic — see :meth:`StvtolNode._match_before_first_publish`.
+
+Subscriptions to the per-tick message types (:data:`stvtol_common.wire.DECODED_TYPES`) take the
+sample's CDR bytes and decode them with rosbags, a several times cheaper path than rclpy's
+message conversion (:mod:`stvtol_common.wire`); a payload that does not decode is dropped,
+counted in :attr:`StvtolNode.undecodable_messages` and logged with its topic.
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node
 
 from stvtol_common.entry import RunFinished
+from stvtol_common.wire import DECODED_TYPES, UndecodableMessageError, decoder, type_name
 
 #: Longest wait [s] of a publisher's first sample for its writer to match the graph's readers
 #: (a reader whose QoS can never match would otherwise hold it forever).
@@ -48,6 +54,11 @@ class StvtolNode(Node):
 
     #: How the node's run ended, once a callback has raised RunFinished; None while running.
     run_finished: RunFinished | None = None
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        #: Received samples dropped because their payload did not decode, per topic.
+        self.undecodable_messages: dict[str, int] = {}
+        super().__init__(*args, **kwargs)
 
     def _catching_run_finished(self, callback: Callable[..., Any]) -> Callable[..., Any]:
         # functools.wraps keeps the signature rclpy inspects (message / message + info).
@@ -98,9 +109,32 @@ class StvtolNode(Node):
         if event_callbacks is None:
             event_callbacks = SubscriptionEventCallbacks(use_default_callbacks=False)
         msg_type, topic, callback, *rest = args
+        name = type_name(msg_type)
+        if name in DECODED_TYPES and not kwargs.get("raw", False):
+            callback = self._decoding(topic, name, callback)
+            kwargs["raw"] = True
         return super().create_subscription(msg_type, topic,
                                            self._catching_run_finished(callback), *rest,
                                            event_callbacks=event_callbacks, **kwargs)
+
+    def _decoding(self, topic: str, name: str,
+                  callback: Callable[[Any], Any]) -> Callable[[bytes], Any]:
+        """``callback`` fed from raw samples decoded by rosbags (see the module docstring)."""
+        decode = decoder(name)
+
+        def on_sample(data: bytes) -> Any:
+            try:
+                message = decode(data)
+            except UndecodableMessageError as error:
+                count = self.undecodable_messages.get(topic, 0) + 1
+                self.undecodable_messages[topic] = count
+                self.get_logger().error(f"{topic}: dropped a sample that does not decode "
+                                        f"({error}) [undecodable={count}]",
+                                        throttle_duration_sec=5.0)
+                return None
+            return callback(message)
+
+        return on_sample
 
     def create_timer(self, timer_period_sec: float, callback: Callable[..., Any],
                      *args: Any, **kwargs: Any) -> Any:

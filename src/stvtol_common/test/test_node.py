@@ -72,3 +72,41 @@ def test_first_sample_waits_for_the_writer_to_match_a_new_reader(ros_context):
         executor.shutdown()
         talker.destroy_node()
         listener.destroy_node()
+
+
+@pytest.mark.ros
+def test_a_sample_that_does_not_decode_is_dropped_counted_and_the_next_one_arrives(ros_context):
+    # Per-tick types arrive raw over DDS and are decoded by rosbags (stvtol_common.wire): a
+    # truncated payload is refused with the topic, counted, and does not stop the node.
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.serialization import serialize_message
+
+    talker = Node("talker", context=ros_context)
+    listener = StvtolNode("listener", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(listener)
+    try:
+        received = []
+        listener.create_subscription(Odometry, "/odom_in", received.append, lockstep_qos())
+        publisher = talker.create_publisher(Odometry, "/odom_in", lockstep_qos())
+        deadline = time.monotonic() + 5.0
+        while publisher.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        good = Odometry(child_frame_id="base_link_frd")
+        good.header.stamp.sec, good.pose.pose.position.z = 3, -1.25
+        data = serialize_message(good)
+        publisher.publish(data[: len(data) // 3])  # truncated CDR, sent as it is
+        publisher.publish(good)
+        deadline = time.monotonic() + 5.0
+        while not received and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert listener.undecodable_messages == {"/odom_in": 1}
+        assert len(received) == 1
+        (message,) = received
+        assert (message.header.stamp.sec, message.pose.pose.position.z) == (3, -1.25)
+        assert message.child_frame_id == "base_link_frd"
+    finally:
+        executor.shutdown()
+        talker.destroy_node()
+        listener.destroy_node()

@@ -239,7 +239,7 @@ class MocapBridgeNode(StvtolNode):
             self.get_logger().warning(
                 f"{self.pose_topic}: filter re-initialised after a gap longer than "
                 f"{self.estimator.config.reset_gap_s} s", throttle_duration_sec=1.0)
-        self._odom_pub.publish(self._odometry(msg.header.stamp, estimate))
+        self._odom_pub.publish(self._odometry(nanoseconds_to_stamp(stamp_ns), estimate))
         self.odom_published += 1
         now_ns = self._now_ns()
         change = self.health.record_accepted(stamp_ns, now_ns)

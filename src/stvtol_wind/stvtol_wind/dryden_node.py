@@ -36,7 +36,11 @@ from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
-from stvtol_common.timing import NANOSECONDS_PER_SECOND, stamp_to_nanoseconds
+from stvtol_common.timing import (
+    NANOSECONDS_PER_SECOND,
+    nanoseconds_to_stamp,
+    stamp_to_nanoseconds,
+)
 from stvtol_wind.dryden_wind import SHAPING_CHOICES, DrydenWind, DrydenWindParameters
 from stvtol_wind.lumped import D_Q, D_W, LumpedDryden, LumpedDrydenParameters
 from stvtol_wind.node_support import FaultCounters, declare_checked, odometry_position_velocity
@@ -167,7 +171,8 @@ class DrydenNode(StvtolNode):
             self._position, self._velocity = decoded
             self._have_state = True
         if self._lockstep:
-            self._answer(stamp_to_nanoseconds(message.header.stamp), message.header.stamp)
+            stamp_ns = stamp_to_nanoseconds(message.header.stamp)
+            self._answer(stamp_ns, nanoseconds_to_stamp(stamp_ns))
 
     def _on_timer(self) -> None:
         now = self.get_clock().now()

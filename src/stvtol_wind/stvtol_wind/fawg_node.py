@@ -38,7 +38,7 @@ from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
-from stvtol_common.timing import stamp_to_nanoseconds
+from stvtol_common.timing import nanoseconds_to_stamp, stamp_to_nanoseconds
 from stvtol_wind.fawg_generator import FanArraySettings, FanArrayWindGenerator, FanCommand
 from stvtol_wind.fawg_geometry import FanArrayGeometry
 from stvtol_wind.fawg_profile import BUILTIN_PROFILES, load_profile
@@ -184,7 +184,8 @@ class FawgNode(StvtolNode):
             self._position = decoded[0]
             self._have_state = True
         if self._lockstep:
-            self._tick(stamp_to_nanoseconds(message.header.stamp), message.header.stamp)
+            stamp_ns = stamp_to_nanoseconds(message.header.stamp)
+            self._tick(stamp_ns, nanoseconds_to_stamp(stamp_ns))
 
     def _on_timer(self) -> None:
         now = self.get_clock().now()
