@@ -10,7 +10,10 @@ Prints (not a test — nothing is asserted):
 3. mocap-to-command latency p50/p99 [ms] in real-time mode (from the recorder's receive times:
    each mocap pose to the first actuator command after it);
 4. recorder throughput under a burst (``src/stvtol_bringup/benchmarks/recorder_burst.py``);
-5. the per-package micro-benchmarks (control, mocap).
+5. the per-package micro-benchmarks (control, mocap);
+6. the Monte Carlo campaign loop;
+7. the CPU one delivered Odometry costs a subscriber process: rclpy's message conversion vs
+   the nodes' rosbags decoding (``stvtol_common.wire``) vs the raw bytes.
 
     .venv/bin/python benchmarks/run_all.py [--quick]
 """
@@ -131,6 +134,8 @@ def main() -> int:
     print("   " + script("src/stvtol_mocap_bridge/benchmarks/bench_mocap.py").replace("\n",
                                                                                       "\n   "))
     print("6. Monte Carlo campaigns\n   " + script("benchmarks/bench_campaign.py", *(["--quick"] if args.quick else [])).replace("\n", "\n   "))  # noqa: E501
+    print("7. one delivery\n   " + script("src/stvtol_common/benchmarks/bench_delivery.py",
+                                           "--messages", "1000" if args.quick else "3000"))
     return 0
 
 
