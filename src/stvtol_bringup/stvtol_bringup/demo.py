@@ -4,7 +4,9 @@ Runs ``paper_fawg_hover`` (SSMC vs PID, 90 s in the fan-array wind) and ``paper_
 (the same ESMC fed by SCFO, LESOF and LESO under the lumped Dryden disturbance) with every node
 in its own process, exactly as ``ros2 run`` starts it, in lockstep, each process spinning
 rclpy's EventsExecutor (``--executor single`` for the SingleThreadedExecutor: same results,
-about 1.4× slower; see the README's benchmark figures); records a bag per run under
+about 1.4× slower; see the README's benchmark figures), two graphs at a time (``--jobs``,
+each in a ROS domain of its own: the 2 cores have room beside one graph's serial tick chain,
+and lockstep bags do not depend on the load); records a bag per run under
 ``bags/``, writes the reports (Markdown, CSV tables, PNG figures) under ``bags/<experiment>/
 report/`` and prints the headline comparison next to the paper's numbers (DESIGN.md §10).
 """
