@@ -100,6 +100,16 @@ def expected_subscriptions(parameters: Mapping[str, Mapping[str, Any]]) -> set[t
     return pairs
 
 
+def reader_counts(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, int]:
+    """How many of the planned nodes subscribe to each topic (:func:`expected_subscriptions`):
+    every node's ``expected_readers``, which holds a publisher's first sample until they have
+    all matched (:class:`stvtol_common.node.StvtolNode`)."""
+    counts: dict[str, int] = {}
+    for topic, _ in expected_subscriptions(parameters):
+        counts[topic] = counts.get(topic, 0) + 1
+    return dict(sorted(counts.items()))
+
+
 def plant_reader_counts(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, int]:
     """How many matched readers each plant output must have before tick 0 (the plant checks
     its own publishers' matches, which — unlike the graph view — proves delivery)."""

@@ -32,7 +32,7 @@ from typing import Any
 
 import yaml
 
-from stvtol_bringup.graph import NODES, plant_reader_counts
+from stvtol_bringup.graph import NODES, plant_reader_counts, reader_counts
 from stvtol_common.resources import package_file
 
 CONTROLLERS = {"ssmc": "esmc", "pid": "pid"}
@@ -274,4 +274,7 @@ def plan_run(
         plan.parameters[name] = parameters
     plan.parameters["plant"]["wait_for_subscribers"] = [
         f"{topic}:{count}" for topic, count in plant_reader_counts(plan.parameters).items()]
+    readers = [f"{topic}:{count}" for topic, count in reader_counts(plan.parameters).items()]
+    for parameters in plan.parameters.values():
+        parameters["expected_readers"] = readers
     return plan

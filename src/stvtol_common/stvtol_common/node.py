@@ -21,8 +21,10 @@ propagating into the executor: rclpy's EventsExecutor logs any callback exceptio
 with a traceback before re-raising it, which made every normal end of a run look like a crash.
 The spin loops (:func:`stvtol_common.entry.run_node`, the composed graph) check the attribute.
 
-A publisher's first sample waits (≤ 1 s) until the DDS writer has matched every subscription
-the ROS graph shows on its topic — see :meth:`StvtolNode._match_before_first_publish`.
+A publisher's first sample waits until the DDS writer has matched every subscription the ROS
+graph shows on its topic (≤ 1 s), and at least the number of readers the graph runner expects
+there (read-only parameter ``expected_readers``, ``topic:count`` entries; ≤ 10 s) — see
+:meth:`StvtolNode._match_before_first_publish`.
 
 Subscriptions to the per-tick message types (:data:`stvtol_common.wire.DECODED_TYPES`) take the
 sample's CDR bytes and decode them with rosbags, a several times cheaper path than rclpy's
@@ -37,8 +39,10 @@ import time
 from collections.abc import Callable, Iterable
 from typing import Any
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from stvtol_common.entry import RunFinished
 from stvtol_common.wire import DECODED_TYPES, UndecodableMessageError, decoder, type_name
@@ -46,6 +50,10 @@ from stvtol_common.wire import DECODED_TYPES, UndecodableMessageError, decoder, 
 #: Longest wait [s] of a publisher's first sample for its writer to match the graph's readers
 #: (a reader whose QoS can never match would otherwise hold it forever).
 FIRST_PUBLISH_MATCH_TIMEOUT_S = 1.0
+#: Longest wait [s] of a first sample for the readers named in ``expected_readers``: under load
+#: a node's own view of the graph can lag the runner's by seconds (seen with two graphs
+#: starting at once), so the graph count alone can be short of a reader that exists.
+EXPECTED_READERS_TIMEOUT_S = 10.0
 
 
 class StvtolNode(Node):
@@ -59,6 +67,12 @@ class StvtolNode(Node):
         #: Received samples dropped because their payload did not decode, per topic.
         self.undecodable_messages: dict[str, int] = {}
         super().__init__(*args, **kwargs)
+        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY,
+                               ParameterDescriptor(
+                                   description="Readers a topic must have matched before this "
+                                   "node's first sample on it, as 'topic:count' (set by the "
+                                   "graph runner; empty: the graph's own count).",
+                                   read_only=True))
 
     def _catching_run_finished(self, callback: Callable[..., Any]) -> Callable[..., Any]:
         # functools.wraps keeps the signature rclpy inspects (message / message + info).
@@ -83,25 +97,43 @@ class StvtolNode(Node):
 
     def _match_before_first_publish(self, publisher: Any) -> None:
         """Hold the publisher's first sample until its DDS writer has matched every reader the
-        graph shows on the topic (at most FIRST_PUBLISH_MATCH_TIMEOUT_S).
+        graph shows on the topic (at most FIRST_PUBLISH_MATCH_TIMEOUT_S) and at least the
+        ``expected_readers`` count of the topic (at most EXPECTED_READERS_TIMEOUT_S).
 
         Discovery is not symmetric: the ROS graph (what the runner's start gate sees) can list
-        a subscription before this writer has matched it, and a volatile sample published in
-        that window never reaches it — in lockstep the tick that sample belonged to then stalls
-        the whole run. Only the first publish waits; later ones go straight through.
+        a subscription before this writer has matched it, and this node's own graph view can
+        lag the runner's; a volatile sample published in that window never reaches the reader
+        — in lockstep the tick that sample belonged to then stalls the whole run (seen at tick
+        0 with two graphs starting at once). Only the first publish waits; later ones go
+        straight through.
         """
         publish = publisher.publish
 
         def first_publish(message: Any) -> None:
             publisher.publish = publish  # from now on the plain bound method
-            deadline = time.monotonic() + FIRST_PUBLISH_MATCH_TIMEOUT_S
-            while (publisher.get_subscription_count()
-                   < self.count_subscribers(publisher.topic_name)
-                   and time.monotonic() < deadline):
+            topic = publisher.topic_name
+            expected = self.expected_readers().get(topic, 0)
+            started = time.monotonic()
+            while (waited := time.monotonic() - started) < EXPECTED_READERS_TIMEOUT_S:
+                matched = publisher.get_subscription_count()
+                if matched >= expected and (matched >= self.count_subscribers(topic)
+                                            or waited >= FIRST_PUBLISH_MATCH_TIMEOUT_S):
+                    break
                 time.sleep(0.002)
             publish(message)
 
         publisher.publish = first_publish
+
+    def expected_readers(self) -> dict[str, int]:
+        """``expected_readers`` as {topic: count} (empty when not set)."""
+        # Not declared yet while Node.__init__ publishes its first parameter event.
+        parameter = self.get_parameter_or("expected_readers", None)
+        entries = (parameter.value if parameter is not None else None) or []
+        counts = {}
+        for entry in entries:
+            topic, _, count = entry.rpartition(":")
+            counts[topic] = int(count)
+        return counts
 
     def create_subscription(self, *args: Any, event_callbacks: Any = None,
                             **kwargs: Any) -> Any:

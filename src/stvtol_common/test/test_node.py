@@ -110,3 +110,46 @@ def test_a_sample_that_does_not_decode_is_dropped_counted_and_the_next_one_arriv
         executor.shutdown()
         talker.destroy_node()
         listener.destroy_node()
+
+
+@pytest.mark.ros
+def test_first_sample_waits_for_the_readers_the_runner_expects(ros_context):
+    # The reader appears 1.5 s after the first publish, past the 1 s the graph count alone
+    # would wait: with expected_readers naming it, the sample is held until it has matched.
+    import threading
+
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    talker = StvtolNode("talker", context=ros_context, parameter_overrides=[
+        Parameter("expected_readers", Parameter.Type.STRING_ARRAY, ["/late:1", "/other:3"])])
+    assert talker.expected_readers() == {"/late": 1, "/other": 3}
+    listener = StvtolNode("listener", context=ros_context)
+    received: list[str] = []
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(listener)
+
+    def subscribe_late() -> None:
+        time.sleep(1.5)
+        listener.create_subscription(String, "/late", lambda m: received.append(m.data),
+                                     lockstep_qos())
+
+    try:
+        publisher = talker.create_publisher(String, "/late", lockstep_qos())
+        thread = threading.Thread(target=subscribe_late)
+        thread.start()
+        started = time.monotonic()
+        publisher.publish(String(data="tick 0"))
+        held = time.monotonic() - started
+        thread.join()
+        assert 1.4 < held < 9.0, held
+        deadline = time.monotonic() + 5.0
+        while not received and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert received == ["tick 0"]
+        # Without an expected reader the first sample waits for the graph's count only.
+        assert StvtolNode("plain", context=ros_context).expected_readers() == {}
+    finally:
+        executor.shutdown()
+        talker.destroy_node()
+        listener.destroy_node()
