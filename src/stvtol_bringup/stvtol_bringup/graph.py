@@ -113,6 +113,5 @@ def reader_counts(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, int]
 def plant_reader_counts(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, int]:
     """How many matched readers each plant output must have before tick 0 (the plant checks
     its own publishers' matches, which — unlike the graph view — proves delivery)."""
-    pairs = expected_subscriptions(parameters)
-    counts = {topic: sum(1 for t, _ in pairs if t == topic) for topic in PLANT_OUTPUTS}
-    return {topic: count for topic, count in counts.items() if count}
+    counts = reader_counts(parameters)
+    return {topic: counts[topic] for topic in PLANT_OUTPUTS if topic in counts}

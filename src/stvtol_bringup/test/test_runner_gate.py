@@ -36,3 +36,22 @@ def test_incompatible_qos_pair_is_named(ros_context):
         runner.close()
         for node in (talker, listener, runner):
             node.destroy_node()
+
+
+def test_every_node_is_told_how_many_readers_each_planned_topic_has(tmp_path):
+    # What a first sample waits for (StvtolNode, expected_readers): the plan's subscribers.
+    from stvtol_bringup.scenario import load_scenario, plan_run
+
+    plan = plan_run(load_scenario("paper_fawg_hover"), tmp_path, "ssmc", "scfo", 1)
+    readers = dict(entry.rsplit(":", 1) for entry in plan.parameters["controller"]
+                   ["expected_readers"])
+    assert readers["/stvtol/actuators/command"] == "2"  # plant, observer
+    assert readers["/stvtol/ground_truth/odom"] == "3"  # mocap emulator, fawg, recorder
+    assert readers["/stvtol/odom"] == "2"  # observer, controller
+    assert "/stvtol/controller/reference" not in readers  # only the recorder, found later
+    assert all(params["expected_readers"] == plan.parameters["controller"]["expected_readers"]
+               for params in plan.parameters.values())
+    # The plant checks its own outputs before tick 0 from the same counts.
+    assert plan.parameters["plant"]["wait_for_subscribers"] == [
+        "/clock:4", "/stvtol/ground_truth/odom:3", "/stvtol/imu:3",
+        "/stvtol/ground_truth/disturbance:1"]  # /clock: recorder, fawg, bridge, setpoint
