@@ -157,7 +157,7 @@ def test_ctrl_c_stops_every_node_and_leaves_a_complete_bag(tmp_path):
 def test_concurrent_runs_give_the_bags_of_runs_one_after_another(tmp_path):
     """Two process graphs at once (``jobs=2``), each in a domain of its own, record what the
     same plans record one at a time: no cross-talk, and load does not change lockstep."""
-    from stvtol_bringup.experiments import EXPERIMENTS, run_experiment
+    from stvtol_bringup.experiments import EXPERIMENTS, run_experiments
 
     experiment = EXPERIMENTS["paper_observers"]
     bags = {}
@@ -168,8 +168,9 @@ def test_concurrent_runs_give_the_bags_of_runs_one_after_another(tmp_path):
             started.append(slot.get("domain_id"))
             return run(plan, run_dir, composed=composed, executor_kind="events", **slot)
 
-        runs, report = run_experiment(experiment, tmp_path / mode, execute, seeds=[2],
-                                      duration_s=1.0, report=False, jobs=jobs)
+        runs, report = run_experiments([experiment], tmp_path / mode, execute, seeds=[2],
+                                       duration_s=1.0, report=False,
+                                       jobs=jobs)[experiment.name]
         assert [r.outcome.ok for r in runs] == [True] * 3, [r.outcome.reason for r in runs]
         assert report is None
         if jobs > 1:  # each run in a reserved domain; two runs at a time used two domains

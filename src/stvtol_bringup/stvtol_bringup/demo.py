@@ -117,6 +117,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(headline(reports["paper_fawg_hover"], reports["paper_observers"]))
     print(f"\nstvtol-demo finished in {time.monotonic() - started:.0f} s "
           f"({failed} failed run(s))")
-    if any(run.outcome.status == 130 for runs, _ in results.values() for run in runs):
+    if any(run.outcome.interrupted for runs, _ in results.values() for run in runs):
         return 130
     return 1 if failed or None in reports.values() else 0

@@ -184,14 +184,17 @@ class PlannedRun:
     run_dir: Path
 
 
+def _label(item: PlannedRun) -> str:
+    return f"[{item.experiment}] {item.configuration.label} seed {item.plan.seed}"
+
+
 def _announce(item: PlannedRun) -> None:
-    tqdm.write(f"[{item.experiment}] {item.configuration.label} seed {item.plan.seed}")
+    tqdm.write(_label(item))
 
 
 def _finished(item: PlannedRun, outcome: RunOutcome) -> ExperimentRun:
     status = "done" if outcome.ok else "FAILED"
-    prefix = f"[{item.experiment}] {item.configuration.label} seed {item.plan.seed} "
-    tqdm.write(f"    {prefix}{status}: {outcome.reason} (wall {outcome.wall_time_s:.1f} s, "
+    tqdm.write(f"    {_label(item)} {status}: {outcome.reason} (wall {outcome.wall_time_s:.1f} s, "
                f"RTF {outcome.real_time_factor:.2f})")
     return ExperimentRun(item.configuration, item.plan, item.run_dir, outcome)
 
@@ -212,7 +215,7 @@ def run_plans(items: Sequence[PlannedRun], execute: Execute, jobs: int = 1) -> l
         for item in items:
             _announce(item)
             runs.append(_finished(item, execute(item.plan, item.run_dir)))
-            if runs[-1].outcome.status == 130:  # Ctrl-C ends the whole batch, not just this run
+            if runs[-1].outcome.interrupted:  # Ctrl-C ends the whole batch, not just this run
                 break
         return runs
     reservations = [reserve_domain_id() for _ in range(min(jobs, len(items)))]
@@ -231,7 +234,7 @@ def run_plans(items: Sequence[PlannedRun], execute: Execute, jobs: int = 1) -> l
                               progress_position=slot, stop=stop)
         finally:
             free_slots.put(slot)
-        if outcome.status == 130:
+        if outcome.interrupted:
             stop.set()
         return _finished(item, outcome)
 
@@ -287,7 +290,7 @@ def run_experiments(
     if jobs > 1:  # longest first: the last runs to start are the short ones
         items.sort(key=lambda item: -item.plan.scenario.duration_s)
     runs = run_plans(items, execute, jobs)
-    interrupted = any(run.outcome.status == 130 for run in runs)
+    interrupted = any(run.outcome.interrupted for run in runs)
     experiment_of = {item.run_dir: item.experiment for item in items}
     results = {}
     for experiment in experiments:
@@ -298,17 +301,3 @@ def run_experiments(
         results[experiment.name] = (own, made)
     return results
 
-
-def run_experiment(
-    experiment: Experiment,
-    root: Path,
-    execute: Execute,
-    seeds: Sequence[int] | None = None,
-    duration_s: float | None = None,
-    report: bool = True,
-    figures: bool = True,
-    jobs: int = 1,
-) -> tuple[list[ExperimentRun], object | None]:
-    """One experiment's runs and report (see :func:`run_experiments`)."""
-    return run_experiments([experiment], root, execute, seeds, duration_s, report, figures,
-                           jobs)[experiment.name]

@@ -56,6 +56,11 @@ class RunOutcome:
         """True when the run completed."""
         return self.status == 0
 
+    @property
+    def interrupted(self) -> bool:
+        """True when Ctrl-C (or a stop request) ended the run (status 130)."""
+        return self.status == 130
+
 
 def resolve_executable(package: str, executable: str) -> str:
     """The node executable: beside this Python (console scripts of the venv), else the

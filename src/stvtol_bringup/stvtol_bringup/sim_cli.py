@@ -22,7 +22,7 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from stvtol_bringup.experiments import EXPERIMENTS, run_experiment
+from stvtol_bringup.experiments import EXPERIMENTS, run_experiments
 from stvtol_bringup.launch import ComposedGraph, ProcessGraph, RunOutcome, supervise
 from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import (
@@ -159,11 +159,12 @@ def run_experiment_command(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         print(f"error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
         return 1
-    runs, report = run_experiment(
-        experiment, args.root,
+    results = run_experiments(
+        [experiment], args.root,
         lambda plan, run_dir, **slot: execute(plan, run_dir, composed=args.composed,
                                               executor_kind=args.executor, **slot),
         args.seeds, args.duration, figures=not args.no_figures, jobs=args.jobs)
+    runs, report = results[experiment.name]
     failed = [run for run in runs if not run.outcome.ok]
     for run in failed:
         print(f"error: {run.configuration.label} seed {run.plan.seed}: {run.outcome.reason}",
@@ -171,7 +172,7 @@ def run_experiment_command(args: argparse.Namespace) -> int:
     if report is not None:
         print(report.summary())
         print(f"report: {args.root / experiment.name / 'report' / 'report.md'}")
-    if any(run.outcome.status == 130 for run in runs):
+    if any(run.outcome.interrupted for run in runs):
         return 130
     return 1 if failed or report is None else 0
 

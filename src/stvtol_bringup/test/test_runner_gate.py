@@ -55,3 +55,18 @@ def test_every_node_is_told_how_many_readers_each_planned_topic_has(tmp_path):
     assert plan.parameters["plant"]["wait_for_subscribers"] == [
         "/clock:4", "/stvtol/ground_truth/odom:3", "/stvtol/imu:3",
         "/stvtol/ground_truth/disturbance:1"]  # /clock: recorder, fawg, bridge, setpoint
+
+
+def test_jobs_below_one_are_refused_with_the_reason(capsys):
+    # Bad input to the concurrent runner: a clear error, nothing started.
+    from stvtol_bringup import demo, sim_cli
+    from stvtol_bringup.experiments import run_plans
+
+    with pytest.raises(ValueError, match="jobs must be at least 1, got 0"):
+        run_plans([], lambda plan, run_dir: None, jobs=0)
+    assert sim_cli.main(["experiment", "paper_observers", "--jobs", "0"]) == 1
+    assert "error: --jobs must be at least 1, got 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        demo.main(["--jobs", "-1"])
+    assert exit_info.value.code == 2
+    assert "--jobs must be at least 1, got -1" in capsys.readouterr().err
