@@ -13,7 +13,10 @@ Prints (not a test — nothing is asserted):
 5. the per-package micro-benchmarks (control, mocap);
 6. the Monte Carlo campaign loop;
 7. the CPU one delivered Odometry costs a subscriber process: rclpy's message conversion vs
-   the nodes' rosbags decoding (``stvtol_common.wire``) vs the raw bytes.
+   the nodes' rosbags decoding (``stvtol_common.wire``) vs the raw bytes;
+8. the messaging floor: the planned paper_fawg_hover graph with relay nodes that only forward
+   pre-serialized bytes, against the real graph — CPU per tick and real-time factor
+   (``src/stvtol_bringup/benchmarks/bench_plumbing.py``).
 
     .venv/bin/python benchmarks/run_all.py [--quick]
 """
@@ -136,6 +139,9 @@ def main() -> int:
     print("6. Monte Carlo campaigns\n   " + script("benchmarks/bench_campaign.py", *(["--quick"] if args.quick else [])).replace("\n", "\n   "))  # noqa: E501
     print("7. one delivery\n   " + script("src/stvtol_common/benchmarks/bench_delivery.py",
                                            "--messages", "1000" if args.quick else "3000"))
+    print("8. messaging floor\n   " + script("src/stvtol_bringup/benchmarks/bench_plumbing.py",
+                                               "--seconds", "2" if args.quick else "5")
+          .replace("\n", "\n   "))
     return 0
 
 
