@@ -115,6 +115,8 @@ class Recorder(StvtolNode):
                 f"recorder: invalid parameter 'output' = {output!r}: {error}"
             ) from None
         self.recorded: dict[str, RecordedTopic] = {}
+        #: Publisher count of each topic at its last inspection (see :meth:`discover`).
+        self._inspected_publishers: dict[str, int] = {}
         self._unknown_types: set[str] = set()
         #: Problems met so far (diagnostics): unknown/undefinable types, failed writes,
         #: undecodable run info.
@@ -193,12 +195,23 @@ class Recorder(StvtolNode):
         return on_message
 
     def discover(self) -> None:
-        """Subscribe to newly published wanted topics; follow best-effort publishers."""
+        """Subscribe to newly published wanted topics; follow best-effort publishers.
+
+        A topic is inspected (its publishers' types and QoS) when it is new or its publisher
+        count has changed since the last inspection: building the endpoint infos is the costly
+        part of a poll (at 5 Hz over a graph's 20 topics, 8 % of the recorder's CPU
+        in a lockstep run). A publisher replaced by another between two polls (same count)
+        goes unnoticed until the count next changes.
+        """
         for topic, types in self.get_topic_names_and_types():
             if topic == STATUS_TOPIC or not types:
                 continue
             if not wanted(topic, self.topic_list, self.prefix_list):
                 continue
+            count = self.count_publishers(topic)
+            if topic in self.recorded and self._inspected_publishers.get(topic) == count:
+                continue
+            self._inspected_publishers[topic] = count
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
                 continue

@@ -328,3 +328,41 @@ def test_contract_topic_published_with_another_type_is_followed(ros_context, tmp
     finally:
         rclpy.shutdown(context=other)
     assert read_rosbags(tmp_path / "retyped")["/stvtol/setpoint"][0].data == "not a pose"
+
+
+def test_discovery_inspects_a_topic_again_only_when_its_publishers_change(ros_context, tmp_path):
+    # Inspecting publishers (types, QoS) is the costly part of a poll: an unchanged topic is
+    # skipped, and a new publisher on it — here a best-effort one — is still followed.
+    recorder = make_recorder(ros_context, tmp_path / "inspect", discovery_period_s=3600.0)
+    talker = Node("talker", context=ros_context)
+    reliable = talker.create_publisher(Float64, "/stvtol/extra/value", lockstep_qos())
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(talker)
+    inspected: list[str] = []
+    original = recorder.get_publishers_info_by_topic
+
+    def counting(topic: str, *args: object, **kwargs: object) -> object:
+        inspected.append(topic)
+        return original(topic, *args, **kwargs)
+
+    recorder.get_publishers_info_by_topic = counting
+
+    def discover_until(predicate: object) -> bool:
+        def step() -> bool:
+            recorder.discover()
+            return predicate()
+        return spin_until(executor, step)
+
+    assert discover_until(lambda: reliable.get_subscription_count() > 0)
+    assert not recorder.recorded["/stvtol/extra/value"].best_effort
+    inspected.clear()
+    for _ in range(5):
+        recorder.discover()
+    assert "/stvtol/extra/value" not in inspected  # nothing changed: not inspected again
+    talker.create_publisher(Float64, "/stvtol/extra/value", sensor_qos())
+    assert discover_until(lambda: recorder.recorded["/stvtol/extra/value"].best_effort)
+    assert "/stvtol/extra/value" in inspected
+    recorder.close()
+    for node in (recorder, talker):
+        node.destroy_node()

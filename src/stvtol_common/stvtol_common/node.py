@@ -29,7 +29,9 @@ there (read-only parameter ``expected_readers``, ``topic:count`` entries; ≤ 10
 Subscriptions to the per-tick message types (:data:`stvtol_common.wire.DECODED_TYPES`) take the
 sample's CDR bytes and decode them with rosbags, a several times cheaper path than rclpy's
 message conversion (:mod:`stvtol_common.wire`); a payload that does not decode is dropped,
-counted in :attr:`StvtolNode.undecodable_messages` and logged with its topic.
+counted in :attr:`StvtolNode.undecodable_messages` and logged with its topic. Publishers take
+rosbags message objects (the :mod:`stvtol_common.wire` builders) as well as rclpy messages, and
+publish the former's CDR as a serialized message.
 """
 
 from __future__ import annotations
@@ -45,7 +47,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from stvtol_common.entry import RunFinished
-from stvtol_common.wire import DECODED_TYPES, UndecodableMessageError, decoder, type_name
+from stvtol_common.wire import (
+    DECODED_TYPES,
+    UndecodableMessageError,
+    decoder,
+    encode,
+    is_wire_message,
+    type_name,
+)
 
 #: Longest wait [s] of a publisher's first sample for its writer to match the graph's readers
 #: (a reader whose QoS can never match would otherwise hold it forever).
@@ -92,8 +101,21 @@ class StvtolNode(Node):
         if event_callbacks is None:
             event_callbacks = PublisherEventCallbacks(use_default_callbacks=False)
         publisher = super().create_publisher(*args, event_callbacks=event_callbacks, **kwargs)
+        self._encoding(publisher)
         self._match_before_first_publish(publisher)
         return publisher
+
+    @staticmethod
+    def _encoding(publisher: Any) -> None:
+        """Let ``publisher.publish`` take rosbags message objects too (:mod:`stvtol_common.
+        wire` builders): their CDR goes out as a serialized message. rclpy messages and bytes
+        are published as before."""
+        publish = publisher.publish
+
+        def publish_any(message: Any) -> None:
+            publish(encode(message) if is_wire_message(message) else message)
+
+        publisher.publish = publish_any
 
     def _match_before_first_publish(self, publisher: Any) -> None:
         """Hold the publisher's first sample until its DDS writer has matched every reader the

@@ -1,4 +1,4 @@
-"""Decode the tick-chain messages from their CDR bytes with rosbags instead of rclpy.
+"""The tick-chain messages on the wire: decoded from and encoded to CDR with rosbags, not rclpy.
 
 rclpy turns every received message into Python objects through the generated message classes:
 each nested message is constructed twice (defaults, then the received values) and every field
@@ -17,6 +17,13 @@ message has the same field names and values (numpy arrays for arrays and float s
 goes into an outgoing rclpy message must be rebuilt (:func:`stvtol_common.timing.
 nanoseconds_to_stamp`), not passed through. A payload that does not decode raises
 :class:`UndecodableMessageError`, which the node counts and logs instead of crashing.
+
+Outgoing per-tick messages go the same way in reverse: the builders below (:func:`odometry`,
+:func:`imu`, :func:`accel_stamped`, …) make rosbags message objects, and a
+:class:`~stvtol_common.node.StvtolNode` publisher given one publishes its CDR (:func:`encode`)
+as a serialized message. Building and serializing an Odometry costs ≈ 20 µs that way and
+≈ 100 µs through rclpy's message class and conversion (one process, tight loop); the bytes are
+the same CDR a subscriber of any kind reads (tested against rclpy's deserialization).
 """
 
 from __future__ import annotations
@@ -25,6 +32,8 @@ import struct
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+from numpy.typing import ArrayLike
 from rosbags.typesys import Stores, get_typestore
 
 #: The typestore of the ROS 2 Jazzy message definitions (shared: building it takes ≈ 0.1 s).
@@ -80,3 +89,102 @@ def decoder(name: str) -> Callable[[bytes], Any]:
         return message
 
     return decode
+
+
+# -- outgoing ------------------------------------------------------------------------------
+_T = TYPESTORE.types
+_TIME, _HEADER = _T["builtin_interfaces/msg/Time"], _T["std_msgs/msg/Header"]
+_VECTOR3, _POINT = _T["geometry_msgs/msg/Vector3"], _T["geometry_msgs/msg/Point"]
+_QUATERNION, _POSE = _T["geometry_msgs/msg/Quaternion"], _T["geometry_msgs/msg/Pose"]
+_NO_COVARIANCE_9 = np.zeros(9)
+_NO_COVARIANCE_36 = np.zeros(36)
+
+
+def encode(message: Any) -> bytes:
+    """The CDR of a rosbags message object (little endian, with its encapsulation header):
+    what a publisher sends as a serialized message."""
+    return bytes(TYPESTORE.serialize_cdr(message, message.__msgtype__))
+
+
+def is_wire_message(message: Any) -> bool:
+    """True for a rosbags message object (one :func:`encode` takes)."""
+    return hasattr(message, "__msgtype__")
+
+
+def header(stamp: Any, frame_id: str) -> Any:
+    """``std_msgs/Header`` of a stamp (anything with ``sec`` and ``nanosec``)."""
+    return _HEADER(_TIME(int(stamp.sec), int(stamp.nanosec)), frame_id)
+
+
+def _vector3(values: ArrayLike) -> Any:
+    x, y, z = (float(v) for v in values)
+    return _VECTOR3(x, y, z)
+
+
+def _pose(position: ArrayLike, quaternion: ArrayLike) -> Any:
+    x, y, z = (float(v) for v in position)
+    qx, qy, qz, qw = (float(v) for v in quaternion)
+    return _POSE(_POINT(x, y, z), _QUATERNION(qx, qy, qz, qw))
+
+
+def clock(stamp: Any) -> Any:
+    """``rosgraph_msgs/Clock`` at ``stamp``."""
+    return _T["rosgraph_msgs/msg/Clock"](_TIME(int(stamp.sec), int(stamp.nanosec)))
+
+
+def odometry(stamp: Any, frame_id: str, child_frame_id: str, position: ArrayLike,
+             quaternion: ArrayLike, linear: ArrayLike, angular: ArrayLike,
+             pose_covariance: ArrayLike | None = None,
+             twist_covariance: ArrayLike | None = None) -> Any:
+    """``nav_msgs/Odometry``: position [m] and orientation (x, y, z, w) in ``frame_id``,
+    linear [m/s] and angular [rad/s] velocity in ``child_frame_id``; 6×6 row-major
+    covariances (default zero)."""
+    pose_cov = _NO_COVARIANCE_36 if pose_covariance is None else np.asarray(
+        pose_covariance, dtype=np.float64).reshape(36)
+    twist_cov = _NO_COVARIANCE_36 if twist_covariance is None else np.asarray(
+        twist_covariance, dtype=np.float64).reshape(36)
+    return _T["nav_msgs/msg/Odometry"](
+        header(stamp, frame_id), child_frame_id,
+        _T["geometry_msgs/msg/PoseWithCovariance"](_pose(position, quaternion), pose_cov),
+        _T["geometry_msgs/msg/TwistWithCovariance"](
+            _T["geometry_msgs/msg/Twist"](_vector3(linear), _vector3(angular)), twist_cov))
+
+
+def imu(stamp: Any, frame_id: str, angular_velocity: ArrayLike, linear_acceleration: ArrayLike,
+        angular_velocity_covariance: ArrayLike, linear_acceleration_covariance: ArrayLike,
+        orientation: ArrayLike = (0.0, 0.0, 0.0, 1.0),
+        orientation_covariance: ArrayLike = (-1.0, 0, 0, 0, 0, 0, 0, 0, 0)) -> Any:
+    """``sensor_msgs/Imu``: gyro [rad/s], accelerometer [m/s²], 3×3 row-major covariances;
+    by default no orientation estimate (covariance[0] = −1, REP-145)."""
+    return _T["sensor_msgs/msg/Imu"](
+        header(stamp, frame_id), _QUATERNION(*(float(v) for v in orientation)),
+        np.asarray(orientation_covariance, dtype=np.float64).reshape(9),
+        _vector3(angular_velocity),
+        np.asarray(angular_velocity_covariance, dtype=np.float64).reshape(9),
+        _vector3(linear_acceleration),
+        np.asarray(linear_acceleration_covariance, dtype=np.float64).reshape(9))
+
+
+def accel_stamped(stamp: Any, frame_id: str, linear: ArrayLike, angular: ArrayLike) -> Any:
+    """``geometry_msgs/AccelStamped``: linear [m/s²] and angular [rad/s²] acceleration."""
+    return _T["geometry_msgs/msg/AccelStamped"](
+        header(stamp, frame_id),
+        _T["geometry_msgs/msg/Accel"](_vector3(linear), _vector3(angular)))
+
+
+def vector3_stamped(stamp: Any, frame_id: str, vector: ArrayLike) -> Any:
+    """``geometry_msgs/Vector3Stamped``."""
+    return _T["geometry_msgs/msg/Vector3Stamped"](header(stamp, frame_id), _vector3(vector))
+
+
+def pose_stamped(stamp: Any, frame_id: str, position: ArrayLike, quaternion: ArrayLike) -> Any:
+    """``geometry_msgs/PoseStamped``: position [m], orientation (x, y, z, w)."""
+    return _T["geometry_msgs/msg/PoseStamped"](header(stamp, frame_id),
+                                               _pose(position, quaternion))
+
+
+def joint_state(stamp: Any, names: list[str], positions: ArrayLike) -> Any:
+    """``sensor_msgs/JointState`` with names and positions only (no velocity, no effort)."""
+    empty = np.zeros(0)
+    return _T["sensor_msgs/msg/JointState"](
+        header(stamp, ""), list(names), np.asarray(positions, dtype=np.float64), empty, empty)

@@ -153,3 +153,38 @@ def test_first_sample_waits_for_the_readers_the_runner_expects(ros_context):
         executor.shutdown()
         talker.destroy_node()
         listener.destroy_node()
+
+
+@pytest.mark.ros
+def test_a_publisher_sends_wire_messages_and_rclpy_messages_alike(ros_context):
+    # stvtol_common.wire builders make rosbags objects; a StvtolNode publisher sends their CDR,
+    # and a plain rclpy subscriber receives an ordinary message.
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.executors import SingleThreadedExecutor
+
+    from stvtol_common import wire
+
+    talker = StvtolNode("talker", context=ros_context)
+    listener = Node("listener", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(listener)
+    try:
+        received = []
+        listener.create_subscription(PoseStamped, "/pose_out", received.append, lockstep_qos())
+        publisher = talker.create_publisher(PoseStamped, "/pose_out", lockstep_qos())
+        publisher.publish(wire.pose_stamped(Time(sec=2), "mocap", (1.0, 2.0, 3.0),
+                                            (0.0, 0.0, 0.0, 1.0)))
+        plain = PoseStamped()
+        plain.header.frame_id, plain.pose.position.x = "rclpy", -4.0
+        publisher.publish(plain)
+        deadline = time.monotonic() + 5.0
+        while len(received) < 2 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert [(m.header.frame_id, m.pose.position.x) for m in received] == [
+            ("mocap", 1.0), ("rclpy", -4.0)]
+        assert (received[0].header.stamp.sec, received[0].pose.position.z) == (2, 3.0)
+    finally:
+        executor.shutdown()
+        talker.destroy_node()
+        listener.destroy_node()

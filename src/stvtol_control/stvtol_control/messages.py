@@ -10,12 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 
+from stvtol_common import wire
 from stvtol_common.frames import MAP_NED, pitch_to_quaternion, quaternion_to_pitch
 from stvtol_dynamics import layout as L
 
@@ -70,28 +70,19 @@ def command_from_joint_state(message: JointState) -> Array:
     return command
 
 
-def joint_state(stamp: object, command: Array) -> JointState:
-    """The actuator command message, names in the contract's order."""
-    message = JointState(name=list(L.JOINT_NAMES), position=[float(c) for c in command])
-    message.header.stamp = stamp
-    return message
+def joint_state(stamp: object, command: Array) -> object:
+    """The actuator command message (sensor_msgs/JointState as a :mod:`stvtol_common.wire`
+    object), names in the contract's order: deflections [rad], throttles [0..1]."""
+    return wire.joint_state(stamp, list(L.JOINT_NAMES), command)
 
 
 def state_odometry(stamp: object, x: float, z: float, u: float, w: float, pitch: float,
-                   pitch_rate: float) -> Odometry:
-    """Observer state / controller reference as Odometry (``map_ned``/``map_ned``)."""
-    message = Odometry()
-    message.header.stamp = stamp
-    message.header.frame_id = MAP_NED
-    message.child_frame_id = MAP_NED
-    pose = message.pose.pose
-    pose.position.x, pose.position.z = float(x), float(z)
-    q = pitch_to_quaternion(pitch)
-    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = map(
-        float, q)
-    message.twist.twist.linear.x, message.twist.twist.linear.z = float(u), float(w)
-    message.twist.twist.angular.y = float(pitch_rate)
-    return message
+                   pitch_rate: float) -> object:
+    """Observer state / controller reference as Odometry (``map_ned``/``map_ned``; a
+    :mod:`stvtol_common.wire` object): x, z [m], u, w [m/s], pitch as the quaternion, pitch
+    rate [rad/s] in angular.y."""
+    return wire.odometry(stamp, MAP_NED, MAP_NED, (x, 0.0, z), pitch_to_quaternion(pitch),
+                         (u, 0.0, w), (0.0, pitch_rate, 0.0))
 
 
 def estimate_from_state(message: Odometry) -> tuple[Array, Array]:
@@ -104,11 +95,7 @@ def estimate_from_state(message: Odometry) -> tuple[Array, Array]:
     return estimate, horizontal
 
 
-def disturbance_message(stamp: object, d_q: float, d_w: float) -> AccelStamped:
-    """d̂ as AccelStamped: angular.y = d_q, linear.z = d_w; linear.x = 0 (d_u not estimated)."""
-    message = AccelStamped()
-    message.header.stamp = stamp
-    message.header.frame_id = MAP_NED
-    message.accel.angular.y = float(d_q)
-    message.accel.linear.z = float(d_w)
-    return message
+def disturbance_message(stamp: object, d_q: float, d_w: float) -> object:
+    """d̂ as AccelStamped (a :mod:`stvtol_common.wire` object): angular.y = d_q [rad/s²],
+    linear.z = d_w [m/s²]; linear.x = 0 (d_u not estimated)."""
+    return wire.accel_stamped(stamp, MAP_NED, (0.0, 0.0, d_w), (0.0, d_q, 0.0))

@@ -15,6 +15,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMessage
 
+from stvtol_common import wire
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
@@ -72,13 +73,7 @@ class SetpointNode(StvtolNode):
 
     def _publish(self, stamp: Any) -> None:
         target = self.setpoint.at(stamp_to_seconds(stamp))
-        message = PoseStamped()
-        message.header.stamp = stamp
-        message.header.frame_id = MAP_NED
-        message.pose.position.x, message.pose.position.y, message.pose.position.z = map(
-            float, target)
-        message.pose.orientation.w = 1.0
-        self.publisher.publish(message)
+        self.publisher.publish(wire.pose_stamped(stamp, MAP_NED, target, (0.0, 0.0, 0.0, 1.0)))
         self.published += 1
 
 

@@ -43,6 +43,7 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header, String
 
+from stvtol_common import wire
 from stvtol_common.entry import EXIT_FAILURE, RunFinished, run_node
 from stvtol_common.frames import BASE_LINK_FRD, HOVER_PITCH, MAP_NED
 from stvtol_common.lockstep import TickMailbox
@@ -265,6 +266,9 @@ class PlantNode(StvtolNode):
         self.start_timer.cancel()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.lockstep:
+            # Tick 0's inputs are waited for from its publication, not from the node's start:
+            # the start gate itself can take longer than input_timeout_s on a loaded machine.
+            self.wait_since = time.monotonic()
             self.watchdog = self.create_timer(0.05, self._check_inputs_timeout, clock=steady)
             self._publish_tick()
         else:
@@ -442,51 +446,34 @@ class PlantNode(StvtolNode):
         starts the longest branch of the tick (mocap emulator → bridge → observer)."""
         tick = self.mailbox.current_tick
         stamp = self.tick_clock.stamp(tick)
-        self.clock_pub.publish(ClockMessage(clock=stamp))
+        self.clock_pub.publish(wire.clock(stamp))
         truth = truth or self.simulator.ground_truth()
         self.odom_pub.publish(self._odom_message(stamp, truth))
         specific_force = self.simulator.specific_force(*self.last_inputs, truth=truth)
         gyro, accel = self.imu.measure(truth.body_rates, specific_force)
         self.imu_pub.publish(self._imu_message(stamp, gyro, accel))
 
-    def _odom_message(self, stamp: object, truth: object) -> Odometry:
-        message = Odometry()
-        message.header.stamp = stamp
-        message.header.frame_id = MAP_NED
-        message.child_frame_id = BASE_LINK_FRD
-        pose = message.pose.pose
-        pose.position.x, pose.position.y, pose.position.z = map(float, truth.position)
-        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-         pose.orientation.w) = map(float, truth.quaternion)
-        twist = message.twist.twist
-        twist.linear.x, twist.linear.y, twist.linear.z = map(float, truth.velocity_body)
-        twist.angular.x, twist.angular.y, twist.angular.z = map(float, truth.body_rates)
-        return message
+    # Per-tick messages are rosbags objects (stvtol_common.wire): the publishers send their CDR.
+    def _odom_message(self, stamp: object, truth: GroundTruth) -> object:
+        """Ground truth as nav_msgs/Odometry: NED position, FRD→NED quaternion, FRD body
+        velocity [m/s] and rates [rad/s] (DESIGN.md §3)."""
+        return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, truth.position, truth.quaternion,
+                             truth.velocity_body, truth.body_rates)
 
-    def _imu_message(self, stamp: object, gyro: np.ndarray, accel: np.ndarray) -> Imu:
-        message = Imu()
-        message.header.stamp = stamp
-        message.header.frame_id = BASE_LINK_FRD
-        message.orientation_covariance[0] = -1.0  # no orientation estimate (REP-145)
-        message.angular_velocity.x, message.angular_velocity.y, message.angular_velocity.z = (
-            map(float, gyro))
-        (message.linear_acceleration.x, message.linear_acceleration.y,
-         message.linear_acceleration.z) = map(float, accel)
+    def _imu_message(self, stamp: object, gyro: np.ndarray, accel: np.ndarray) -> object:
+        """sensor_msgs/Imu: gyro [rad/s], specific force [m/s²], diagonal noise covariances,
+        no orientation estimate (REP-145)."""
         gyro_var = self.config["gyro_noise_std"] ** 2
         accel_var = self.config["accel_noise_std"] ** 2
-        for i in range(3):
-            message.angular_velocity_covariance[4 * i] = gyro_var
-            message.linear_acceleration_covariance[4 * i] = accel_var
-        return message
+        return wire.imu(stamp, BASE_LINK_FRD, gyro, accel, np.eye(3).ravel() * gyro_var,
+                        np.eye(3).ravel() * accel_var)
 
-    def _disturbance_message(self, stamp: object, disturbance: np.ndarray) -> AccelStamped:
-        message = AccelStamped()
-        message.header.stamp = stamp
-        message.header.frame_id = MAP_NED
-        message.accel.linear.x = float(disturbance[L.D_U])
-        message.accel.linear.z = float(disturbance[L.D_W])
-        message.accel.angular.y = float(disturbance[L.D_Q])
-        return message
+    def _disturbance_message(self, stamp: object, disturbance: np.ndarray) -> object:
+        """The true lumped disturbance as AccelStamped: linear.x = d_u, linear.z = d_w
+        [m/s²], angular.y = d_q [rad/s²]."""
+        return wire.accel_stamped(stamp, MAP_NED,
+                                  (disturbance[L.D_U], 0.0, disturbance[L.D_W]),
+                                  (0.0, disturbance[L.D_Q], 0.0))
 
     def _status_message(self, stamp: object, error: str | None = None) -> DiagnosticArray:
         status = DiagnosticStatus(name="stvtol/plant", hardware_id="simulated st-vtol")

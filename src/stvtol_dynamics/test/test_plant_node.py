@@ -278,3 +278,48 @@ def test_plant_waits_for_the_run_info_when_asked(ros_context):
         runner.destroy_node()
     assert finished.status == 0 and plant.run_info == "scenario: test"
     assert len(commander.odom_stamps) == 50
+
+
+def test_tick_zero_inputs_are_timed_from_tick_zero_not_from_the_start(ros_context):
+    # The start gate (here: the run info, published 1.5 s late) may take longer than the input
+    # timeout; tick 0's inputs are only overdue input_timeout_s after tick 0 went out. Tick 0 is
+    # answered 0.3 s late, as a graph's first samples are (they wait for their readers).
+    from std_msgs.msg import String
+
+    from stvtol_common.qos import latched_qos
+
+    plant = make_plant(ros_context, wait_for_run_info=True, input_timeout_s=1.0)
+    trim = trim_command(plant)
+    commander = Commander(ros_context, lambda tick: None if tick == 0 else trim(tick))
+    runner = Node("runner", context=ros_context)
+    info = runner.create_publisher(String, "/stvtol/run/info", latched_qos())
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(plant)
+    executor.add_node(commander)
+
+    def spin_for(seconds: float) -> None:
+        until = time.monotonic() + seconds
+        while time.monotonic() < until:
+            executor.spin_once(timeout_sec=0.02)
+
+    try:
+        spin_for(1.5)
+        assert commander.odom_stamps == []  # still held at the gate
+        info.publish(String(data="scenario: late"))
+        deadline = time.monotonic() + 10.0
+        while not commander.odom_stamps and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+        spin_for(0.3)
+        assert first_run_finished([plant]) is None, first_run_finished([plant]).reason
+        command = trim(0)
+        command.header.stamp = CLOCK.stamp(0)
+        commander.command_pub.publish(command)
+        finished = run_until_finished(executor)
+    finally:
+        executor.remove_node(plant)
+        executor.remove_node(commander)
+        plant.destroy_node()
+        commander.destroy_node()
+        runner.destroy_node()
+    assert finished.status == 0, finished.reason
+    assert len(commander.odom_stamps) == 50

@@ -27,6 +27,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from stvtol_common import wire
 from stvtol_common.entry import run_node
 from stvtol_common.frames import BASE_LINK_FRD, MAP_NED
 from stvtol_common.node import StvtolNode
@@ -126,10 +127,6 @@ def _check_cross_rules(values: Mapping[str, Any]) -> str | None:
         return (f"'stale_timeout_s' = {values['stale_timeout_s']} must span at least two "
                 f"expected periods (1/{values['expected_rate_hz']} s)")
     return None
-
-
-def _covariance36(matrix: Sequence[Sequence[float]]) -> list[float]:
-    return [float(v) for row in matrix for v in row]
 
 
 class MocapBridgeNode(StvtolNode):
@@ -247,27 +244,17 @@ class MocapBridgeNode(StvtolNode):
             self._log_transition(change, now_ns)
             self.publish_status(now_ns)
 
-    def _odometry(self, stamp: Time, estimate: PoseEstimate) -> Odometry:
-        msg = Odometry()
-        msg.header.stamp = stamp
-        msg.header.frame_id = MAP_NED
-        msg.child_frame_id = BASE_LINK_FRD
+    def _odometry(self, stamp: Time, estimate: PoseEstimate) -> object:
+        """nav_msgs/Odometry (a :mod:`stvtol_common.wire` object): NED pose with its 6×6
+        covariance, FRD body velocity [m/s] and rates [rad/s] with theirs."""
         filtered = self._values["pose_output"] == "filtered"
         position = estimate.filtered_position_ned if filtered else estimate.position_ned
         quaternion = (estimate.filtered_quaternion_frd_ned if filtered
                       else estimate.quaternion_frd_ned)
         covariance = estimate.filtered_pose_covariance if filtered else estimate.pose_covariance
-        p = msg.pose.pose.position
-        p.x, p.y, p.z = (float(v) for v in position)
-        q = msg.pose.pose.orientation
-        q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
-        msg.pose.covariance = _covariance36(covariance)
-        v = msg.twist.twist.linear
-        v.x, v.y, v.z = (float(c) for c in estimate.velocity_body)
-        w = msg.twist.twist.angular
-        w.x, w.y, w.z = (float(c) for c in estimate.angular_rate_body)
-        msg.twist.covariance = _covariance36(estimate.twist_covariance)
-        return msg
+        return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, position, quaternion,
+                             estimate.velocity_body, estimate.angular_rate_body,
+                             covariance, estimate.twist_covariance)
 
     # ---- diagnostics ------------------------------------------------------------------
     def _log_transition(self, state: StreamState, now_ns: int) -> None:

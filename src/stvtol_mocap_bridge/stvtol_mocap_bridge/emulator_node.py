@@ -18,6 +18,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
+from stvtol_common import wire
 from stvtol_common.entry import run_node
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, declare
@@ -142,14 +143,9 @@ class MocapEmulatorNode(StvtolNode):
             if not sample.delivered[0]:
                 self.dropped += 1
                 continue
-            out = PoseStamped()
-            out.header.stamp = nanoseconds_to_stamp(sample.stamp_ns)
-            out.header.frame_id = self.frame_id
-            out.pose.position.x, out.pose.position.y, out.pose.position.z = (
-                float(v) for v in sample.position[0])
-            q = out.pose.orientation
-            q.x, q.y, q.z, q.w = (float(v) for v in sample.quaternion_xyzw[0])
-            self._pose_pub.publish(out)
+            self._pose_pub.publish(wire.pose_stamped(
+                nanoseconds_to_stamp(sample.stamp_ns), self.frame_id, sample.position[0],
+                sample.quaternion_xyzw[0]))
             self.published += 1
 
 

@@ -31,6 +31,7 @@ from geometry_msgs.msg import AccelStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
+from stvtol_common import wire
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
@@ -200,27 +201,24 @@ class DrydenNode(StvtolNode):
             dt = (stamp_ns - self._last_stamp_ns) / NANOSECONDS_PER_SECOND
         else:
             dt = 0.0
-        message = self._sample(dt)
-        message.header.stamp = stamp
-        message.header.frame_id = MAP_NED
+        message = self._sample(dt, stamp)
         self._publisher.publish(message)
         self._last_stamp_ns = stamp_ns
         self._last_message = message
         self._samples += 1
         self._publish_status_if_due()
 
-    def _sample(self, dt: float) -> Vector3Stamped | AccelStamped:
+    def _sample(self, dt: float, stamp: object) -> object:
+        """The next sample stamped ``stamp`` (a :mod:`stvtol_common.wire` object): wind
+        velocity [m/s, NED] as Vector3Stamped, or the lumped disturbance as AccelStamped
+        (angular.y = d_q [rad/s²], linear.z = d_w [m/s²])."""
         if self._dryden is not None:
             wind = self._dryden.step_at(dt, self._position, self._velocity)
-            message = Vector3Stamped()
-            message.vector.x, message.vector.y, message.vector.z = (float(c) for c in wind)
-            return message
+            return wire.vector3_stamped(stamp, MAP_NED, wind)
         assert self._lumped is not None
         disturbance = self._lumped.step(dt) if self._samples > 0 else self._lumped.value
-        accel = AccelStamped()
-        accel.accel.angular.y = float(disturbance[D_Q])
-        accel.accel.linear.z = float(disturbance[D_W])
-        return accel
+        return wire.accel_stamped(stamp, MAP_NED, (0.0, 0.0, disturbance[D_W]),
+                                  (0.0, disturbance[D_Q], 0.0))
 
     def _publish_status_if_due(self) -> None:
         total_faults = sum(self._faults.counts.values())

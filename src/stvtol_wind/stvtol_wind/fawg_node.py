@@ -33,6 +33,7 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension, MultiArrayLayout
 from std_srvs.srv import Trigger
 
+from stvtol_common import wire
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
@@ -131,7 +132,7 @@ class FawgNode(StvtolNode):
         self._commands_published = 0
         self._pending: str | None = "start" if values["autostart"] else None
         self._last_stamp_ns: int | None = None
-        self._last_wind: Vector3Stamped | None = None
+        self._last_wind: object | None = None  # a stvtol_common.wire Vector3Stamped
         self._position = np.zeros(3)
         self._have_state = False
         self._layout = MultiArrayLayout(
@@ -218,10 +219,7 @@ class FawgNode(StvtolNode):
         self._ticks += 1
         if self._lockstep or self._have_state:
             wind = self._generator.wind_at(self._position)
-            message = Vector3Stamped()
-            message.header.stamp = stamp
-            message.header.frame_id = MAP_NED
-            message.vector.x, message.vector.y, message.vector.z = (float(c) for c in wind)
+            message = wire.vector3_stamped(stamp, MAP_NED, wind)
             self._wind_publisher.publish(message)
             self._last_wind = message
         else:
