@@ -333,7 +333,7 @@ def test_contract_topic_published_with_another_type_is_followed(ros_context, tmp
 def test_discovery_inspects_a_topic_again_only_when_its_publishers_change(ros_context, tmp_path):
     # Inspecting publishers (types, QoS) is the costly part of a poll: an unchanged topic is
     # skipped, and a new publisher on it — here a best-effort one — is still followed.
-    recorder = make_recorder(ros_context, tmp_path / "inspect", discovery_period_s=3600.0)
+    recorder = make_recorder(ros_context, tmp_path / "inspect", discovery_period_s=10.0)
     talker = Node("talker", context=ros_context)
     reliable = talker.create_publisher(Float64, "/stvtol/extra/value", lockstep_qos())
     executor = SingleThreadedExecutor(context=ros_context)
