@@ -67,10 +67,18 @@ def run_node(
         else:
             raise ValueError(f"{EXECUTOR_ENV}={executor_kind!r}: expected 'single' or 'events'")
         executor.add_node(node)
-        # Short timeouts: Python regains control to see SIGINT/SIGTERM (rclpy shuts the
-        # context down) and the node's run_finished (StvtolNode).
+        # The executor dispatches events until the node's run has finished (StvtolNode's
+        # finished_future) or SPIN_TIMEOUT_S has passed, when Python regains control to see
+        # SIGINT/SIGTERM (rclpy shuts the context down). One Python call per event (spin_once)
+        # cost ≈ 15 % more CPU in the relay graph of bench_plumbing and ≈ 5 % in the real
+        # process graph (session 4, interleaved runs, EventsExecutor).
+        finished_future = getattr(node, "finished_future", None)
         while rclpy.ok():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+            if finished_future is None:
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+            else:
+                executor.spin_until_future_complete(finished_future,
+                                                    timeout_sec=SPIN_TIMEOUT_S)
             if (finished := first_run_finished([node])) is not None:
                 raise finished
         status = EXIT_INTERRUPTED

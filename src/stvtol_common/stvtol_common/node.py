@@ -45,6 +45,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 
 from stvtol_common.entry import RunFinished
 from stvtol_common.wire import (
@@ -75,6 +76,9 @@ class StvtolNode(Node):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         #: Received samples dropped because their payload did not decode, per topic.
         self.undecodable_messages: dict[str, int] = {}
+        #: Done (with the RunFinished) once a callback has ended the run: what
+        #: :func:`stvtol_common.entry.run_node` spins until.
+        self.finished_future = Future()
         super().__init__(*args, **kwargs)
         self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY,
                                ParameterDescriptor(
@@ -92,6 +96,7 @@ class StvtolNode(Node):
             except RunFinished as finished:
                 if self.run_finished is None:
                     self.run_finished = finished
+                    self.finished_future.set_result(finished)
                 return None
 
         return wrapped
