@@ -127,7 +127,7 @@ class DrydenNode(StvtolNode):
         self._faults_reported = 0
         self._samples = 0
         self._last_stamp_ns: int | None = None
-        self._last_message: Vector3Stamped | AccelStamped | None = None
+        self._last_message: object | None = None  # a stvtol_common.wire sample
         self._position = np.zeros(3)
         self._velocity = np.zeros(3)
         self._have_state = False
