@@ -33,10 +33,13 @@ from pathlib import Path
 
 from stvtol_bringup.contract import CONTRACT_TYPES
 from stvtol_bringup.graph import COMMAND, GROUND_TRUTH, IMU, expected_subscriptions, reader_counts
+from stvtol_bringup.ros_types import import_message_type
 from stvtol_common.domain import reserve_domain_id
+from stvtol_common.wire import TYPESTORE, encode
 
 #: Per-tick outputs of every node in lockstep (DESIGN.md §3; the 10 Hz fan command and the
-#: status arrays are left out: they are not per tick).
+#: status arrays are left out: they are not per tick). The dryden node's depend on its mode
+#: (:func:`_outputs`).
 OUTPUTS: dict[str, tuple[str, ...]] = {
     "plant": ("/clock", GROUND_TRUTH, IMU, "/stvtol/ground_truth/disturbance"),
     "fawg": ("/wind/fawg/velocity",),
@@ -48,11 +51,20 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "recorder": (),
 }
 
+
+def _outputs(name: str, params: dict) -> tuple[str, ...]:
+    """The per-tick topics node ``name`` publishes with ``params``."""
+    if name == "dryden":
+        lumped = params.get("mode") == "lumped"
+        return ("/wind/dryden/lumped" if lumped else "/wind/dryden/velocity",)
+    return OUTPUTS[name]
+
+
 #: Type of every relayed topic: the contract's, and the mocap pose of the default body.
 TYPES = {**CONTRACT_TYPES, "/mocap/stvtol/pose": "geometry_msgs/msg/PoseStamped"}
 
 #: Inputs a relay takes without waiting for them (the observer uses the previous tick's command;
-#: the bridge and the recorder read /clock for their node clock only).
+#: the bridge reads /clock for its node clock only).
 NOT_TRIGGERS: dict[str, frozenset[str]] = {
     "observer": frozenset({COMMAND}),
     "bridge": frozenset({"/clock"}),
@@ -62,10 +74,7 @@ NOT_TRIGGERS: dict[str, frozenset[str]] = {
 def _payload(type_name: str) -> bytes:
     """The CDR of a zero-valued message of ``type_name`` with the real stream's shape (frame
     ids, the four joint names and values): about the size the real node publishes."""
-    from rosbags.typesys import Stores, get_typestore
-
-    store = get_typestore(Stores.ROS2_JAZZY)
-    return bytes(store.serialize_cdr(_zero(store, type_name), type_name))
+    return encode(_zero(TYPESTORE, type_name))
 
 
 def _zero(store: object, type_name: str) -> object:
@@ -99,7 +108,7 @@ def relay(spec_json: str) -> None:
     ticks, inputs, triggers = spec["ticks"], spec["inputs"], set(spec["triggers"])
     rclpy.init()
     node = rclpy.create_node(f"relay_{spec['name']}")
-    msg_types = {t: _msg_class(TYPES[t]) for t in {*inputs, *spec["outputs"]}}
+    msg_types = {t: import_message_type(TYPES[t]) for t in {*inputs, *spec["outputs"]}}
     publishers = {t: node.create_publisher(msg_types[t], t, lockstep_qos())
                   for t in spec["outputs"]}
     payloads = {t: _payload(TYPES[t]) for t in spec["outputs"]}
@@ -154,16 +163,11 @@ def relay(spec_json: str) -> None:
     rclpy.shutdown()
 
 
-def _msg_class(type_name: str) -> type:
-    package, _, name = type_name.split("/")
-    module = __import__(f"{package}.msg", fromlist=[name])
-    return getattr(module, name)
-
-
 def relay_graph(parameters: dict, ticks: int) -> tuple[float, float]:
     """(CPU [s] of all relays over the ticks, the plant's wall time [s]) of one relay graph."""
     pairs = expected_subscriptions(parameters)
-    published = {t for name in parameters for t in OUTPUTS[name]}
+    outputs = {name: _outputs(name, params) for name, params in parameters.items()}
+    published = {t for topics in outputs.values() for t in topics}
     inputs = {name: sorted(t for t, n in pairs if n == name and t in published)
               for name in parameters}
     inputs["recorder"] = sorted(published)
@@ -177,8 +181,8 @@ def relay_graph(parameters: dict, ticks: int) -> tuple[float, float]:
         for name in parameters:
             triggers = [t for t in inputs[name] if t not in NOT_TRIGGERS.get(name, ())]
             spec = {"name": name, "ticks": ticks, "inputs": inputs[name], "triggers": triggers,
-                    "outputs": list(OUTPUTS[name]),
-                    "readers": {t: readers[t] for t in OUTPUTS[name]}}
+                    "outputs": list(outputs[name]),
+                    "readers": {t: readers[t] for t in outputs[name]}}
             processes.append(subprocess.Popen([sys.executable, __file__, "--relay",
                                                json.dumps(spec)], env=env,
                                               stdout=subprocess.PIPE, text=True))

@@ -70,14 +70,11 @@ class StvtolNode(Node):
     """``rclpy.node.Node`` without the default per-endpoint QoS event handlers; a callback's
     :class:`RunFinished` ends up in :attr:`run_finished` (the first one wins)."""
 
-    #: How the node's run ended, once a callback has raised RunFinished; None while running.
-    run_finished: RunFinished | None = None
-
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         #: Received samples dropped because their payload did not decode, per topic.
         self.undecodable_messages: dict[str, int] = {}
-        #: Done (with the RunFinished) once a callback has ended the run: what
-        #: :func:`stvtol_common.entry.run_node` spins until.
+        #: Done, with the RunFinished, once a callback has ended the run (the first one wins):
+        #: what :func:`stvtol_common.entry.run_node` spins until.
         self.finished_future = Future()
         super().__init__(*args, **kwargs)
         self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY,
@@ -87,6 +84,12 @@ class StvtolNode(Node):
                                    "graph runner; empty: the graph's own count).",
                                    read_only=True))
 
+    @property
+    def run_finished(self) -> RunFinished | None:
+        """How the node's run ended, once a callback has raised RunFinished; None while
+        running."""
+        return self.finished_future.result() if self.finished_future.done() else None
+
     def _catching_run_finished(self, callback: Callable[..., Any]) -> Callable[..., Any]:
         # functools.wraps keeps the signature rclpy inspects (message / message + info).
         @functools.wraps(callback)
@@ -94,8 +97,7 @@ class StvtolNode(Node):
             try:
                 return callback(*args)
             except RunFinished as finished:
-                if self.run_finished is None:
-                    self.run_finished = finished
+                if not self.finished_future.done():
                     self.finished_future.set_result(finished)
                 return None
 

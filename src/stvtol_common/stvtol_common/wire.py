@@ -96,8 +96,6 @@ _T = TYPESTORE.types
 _TIME, _HEADER = _T["builtin_interfaces/msg/Time"], _T["std_msgs/msg/Header"]
 _VECTOR3, _POINT = _T["geometry_msgs/msg/Vector3"], _T["geometry_msgs/msg/Point"]
 _QUATERNION, _POSE = _T["geometry_msgs/msg/Quaternion"], _T["geometry_msgs/msg/Pose"]
-_NO_COVARIANCE_9 = np.zeros(9)
-_NO_COVARIANCE_36 = np.zeros(36)
 
 
 def encode(message: Any) -> bytes:
@@ -111,9 +109,22 @@ def is_wire_message(message: Any) -> bool:
     return hasattr(message, "__msgtype__")
 
 
+def _time(stamp: Any) -> Any:
+    """``builtin_interfaces/Time`` of anything with ``sec`` and ``nanosec`` (an rclpy stamp, a
+    decoded one)."""
+    return _TIME(int(stamp.sec), int(stamp.nanosec))
+
+
 def header(stamp: Any, frame_id: str) -> Any:
     """``std_msgs/Header`` of a stamp (anything with ``sec`` and ``nanosec``)."""
-    return _HEADER(_TIME(int(stamp.sec), int(stamp.nanosec)), frame_id)
+    return _HEADER(_time(stamp), frame_id)
+
+
+def _floats(values: ArrayLike | None, size: int) -> np.ndarray:
+    """``values`` as a flat float64 array of ``size`` (a fresh zero array for None)."""
+    if values is None:
+        return np.zeros(size)
+    return np.asarray(values, dtype=np.float64).reshape(size)
 
 
 def _vector3(values: ArrayLike) -> Any:
@@ -129,7 +140,7 @@ def _pose(position: ArrayLike, quaternion: ArrayLike) -> Any:
 
 def clock(stamp: Any) -> Any:
     """``rosgraph_msgs/Clock`` at ``stamp``."""
-    return _T["rosgraph_msgs/msg/Clock"](_TIME(int(stamp.sec), int(stamp.nanosec)))
+    return _T["rosgraph_msgs/msg/Clock"](_time(stamp))
 
 
 def odometry(stamp: Any, frame_id: str, child_frame_id: str, position: ArrayLike,
@@ -139,15 +150,13 @@ def odometry(stamp: Any, frame_id: str, child_frame_id: str, position: ArrayLike
     """``nav_msgs/Odometry``: position [m] and orientation (x, y, z, w) in ``frame_id``,
     linear [m/s] and angular [rad/s] velocity in ``child_frame_id``; 6×6 row-major
     covariances (default zero)."""
-    pose_cov = _NO_COVARIANCE_36 if pose_covariance is None else np.asarray(
-        pose_covariance, dtype=np.float64).reshape(36)
-    twist_cov = _NO_COVARIANCE_36 if twist_covariance is None else np.asarray(
-        twist_covariance, dtype=np.float64).reshape(36)
     return _T["nav_msgs/msg/Odometry"](
         header(stamp, frame_id), child_frame_id,
-        _T["geometry_msgs/msg/PoseWithCovariance"](_pose(position, quaternion), pose_cov),
+        _T["geometry_msgs/msg/PoseWithCovariance"](_pose(position, quaternion),
+                                                   _floats(pose_covariance, 36)),
         _T["geometry_msgs/msg/TwistWithCovariance"](
-            _T["geometry_msgs/msg/Twist"](_vector3(linear), _vector3(angular)), twist_cov))
+            _T["geometry_msgs/msg/Twist"](_vector3(linear), _vector3(angular)),
+            _floats(twist_covariance, 36)))
 
 
 def imu(stamp: Any, frame_id: str, angular_velocity: ArrayLike, linear_acceleration: ArrayLike,
@@ -158,11 +167,9 @@ def imu(stamp: Any, frame_id: str, angular_velocity: ArrayLike, linear_accelerat
     by default no orientation estimate (covariance[0] = −1, REP-145)."""
     return _T["sensor_msgs/msg/Imu"](
         header(stamp, frame_id), _QUATERNION(*(float(v) for v in orientation)),
-        np.asarray(orientation_covariance, dtype=np.float64).reshape(9),
-        _vector3(angular_velocity),
-        np.asarray(angular_velocity_covariance, dtype=np.float64).reshape(9),
-        _vector3(linear_acceleration),
-        np.asarray(linear_acceleration_covariance, dtype=np.float64).reshape(9))
+        _floats(orientation_covariance, 9), _vector3(angular_velocity),
+        _floats(angular_velocity_covariance, 9), _vector3(linear_acceleration),
+        _floats(linear_acceleration_covariance, 9))
 
 
 def accel_stamped(stamp: Any, frame_id: str, linear: ArrayLike, angular: ArrayLike) -> Any:
@@ -185,6 +192,6 @@ def pose_stamped(stamp: Any, frame_id: str, position: ArrayLike, quaternion: Arr
 
 def joint_state(stamp: Any, names: list[str], positions: ArrayLike) -> Any:
     """``sensor_msgs/JointState`` with names and positions only (no velocity, no effort)."""
-    empty = np.zeros(0)
     return _T["sensor_msgs/msg/JointState"](
-        header(stamp, ""), list(names), np.asarray(positions, dtype=np.float64), empty, empty)
+        header(stamp, ""), list(names), np.asarray(positions, dtype=np.float64), np.zeros(0),
+        np.zeros(0))

@@ -168,6 +168,10 @@ class PlantNode(StvtolNode):
         self.simulator.reset([x0, z0, 0.0, 0.0, pitch, 0.0], trim.actuator_state(params))
         self.imu = ImuModel(ImuNoise(cfg["gyro_noise_std"], cfg["gyro_bias_std"],
                                      cfg["accel_noise_std"], cfg["accel_bias_std"]), cfg["seed"])
+        #: The Imu message's gyro and accelerometer covariances (3×3 diagonal of the white-noise
+        #: variances; the noise parameters are read-only).
+        self.imu_covariances = (np.eye(3) * cfg["gyro_noise_std"] ** 2,
+                                np.eye(3) * cfg["accel_noise_std"] ** 2)
         self.last_command = trim.command()
         self.total_ticks = round(cfg["duration_s"] * cfg["control_rate_hz"])
 
@@ -463,10 +467,7 @@ class PlantNode(StvtolNode):
     def _imu_message(self, stamp: object, gyro: np.ndarray, accel: np.ndarray) -> object:
         """sensor_msgs/Imu: gyro [rad/s], specific force [m/s²], diagonal noise covariances,
         no orientation estimate (REP-145)."""
-        gyro_var = self.config["gyro_noise_std"] ** 2
-        accel_var = self.config["accel_noise_std"] ** 2
-        return wire.imu(stamp, BASE_LINK_FRD, gyro, accel, np.eye(3).ravel() * gyro_var,
-                        np.eye(3).ravel() * accel_var)
+        return wire.imu(stamp, BASE_LINK_FRD, gyro, accel, *self.imu_covariances)
 
     def _disturbance_message(self, stamp: object, disturbance: np.ndarray) -> object:
         """The true lumped disturbance as AccelStamped: linear.x = d_u, linear.z = d_w

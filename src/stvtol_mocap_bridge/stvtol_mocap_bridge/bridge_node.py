@@ -19,7 +19,6 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
@@ -236,7 +235,7 @@ class MocapBridgeNode(StvtolNode):
             self.get_logger().warning(
                 f"{self.pose_topic}: filter re-initialised after a gap longer than "
                 f"{self.estimator.config.reset_gap_s} s", throttle_duration_sec=1.0)
-        self._odom_pub.publish(self._odometry(nanoseconds_to_stamp(stamp_ns), estimate))
+        self._odom_pub.publish(self._odometry(msg.header.stamp, estimate))
         self.odom_published += 1
         now_ns = self._now_ns()
         change = self.health.record_accepted(stamp_ns, now_ns)
@@ -244,7 +243,7 @@ class MocapBridgeNode(StvtolNode):
             self._log_transition(change, now_ns)
             self.publish_status(now_ns)
 
-    def _odometry(self, stamp: Time, estimate: PoseEstimate) -> object:
+    def _odometry(self, stamp: object, estimate: PoseEstimate) -> object:
         """nav_msgs/Odometry (a :mod:`stvtol_common.wire` object): NED pose with its 6×6
         covariance, FRD body velocity [m/s] and rates [rad/s] with theirs."""
         filtered = self._values["pose_output"] == "filtered"

@@ -39,7 +39,6 @@ from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
 from stvtol_common.timing import (
     NANOSECONDS_PER_SECOND,
-    nanoseconds_to_stamp,
     stamp_to_nanoseconds,
 )
 from stvtol_wind.dryden_wind import SHAPING_CHOICES, DrydenWind, DrydenWindParameters
@@ -172,8 +171,7 @@ class DrydenNode(StvtolNode):
             self._position, self._velocity = decoded
             self._have_state = True
         if self._lockstep:
-            stamp_ns = stamp_to_nanoseconds(message.header.stamp)
-            self._answer(stamp_ns, nanoseconds_to_stamp(stamp_ns))
+            self._answer(stamp_to_nanoseconds(message.header.stamp), message.header.stamp)
 
     def _on_timer(self) -> None:
         now = self.get_clock().now()

@@ -26,7 +26,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -39,7 +38,7 @@ from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator
 from stvtol_common.qos import lockstep_qos, stream_qos
-from stvtol_common.timing import nanoseconds_to_stamp, stamp_to_nanoseconds
+from stvtol_common.timing import stamp_to_nanoseconds
 from stvtol_wind.fawg_generator import FanArraySettings, FanArrayWindGenerator, FanCommand
 from stvtol_wind.fawg_geometry import FanArrayGeometry
 from stvtol_wind.fawg_profile import BUILTIN_PROFILES, load_profile
@@ -185,15 +184,14 @@ class FawgNode(StvtolNode):
             self._position = decoded[0]
             self._have_state = True
         if self._lockstep:
-            stamp_ns = stamp_to_nanoseconds(message.header.stamp)
-            self._tick(stamp_ns, nanoseconds_to_stamp(stamp_ns))
+            self._tick(stamp_to_nanoseconds(message.header.stamp), message.header.stamp)
 
     def _on_timer(self) -> None:
         now = self.get_clock().now()
         self._tick(now.nanoseconds, now.to_msg())
 
     # ----------------------------------------------------------------- tick
-    def _tick(self, stamp_ns: int, stamp: Time) -> None:
+    def _tick(self, stamp_ns: int, stamp: object) -> None:  # stamp: sec, nanosec
         if self._last_stamp_ns is not None:
             if stamp_ns == self._last_stamp_ns:
                 self._faults.count("duplicate_tick", f"tick {stamp_ns} ns repeated; re-sent")
