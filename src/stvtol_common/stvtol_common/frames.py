@@ -1,4 +1,4 @@
-"""Frame conventions of the topic contract (DESIGN.md §3), on scipy's ``Rotation``.
+"""Frame conventions of the topic contract (DESIGN.md §3).
 
 World ``map_ned`` (x north = wind/heading direction, y east, z down); body ``base_link_frd``.
 Orientation quaternions rotate body FRD vectors into NED and travel as (x, y, z, w). The
@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 MAP_NED = "map_ned"
 BASE_LINK_FRD = "base_link_frd"
@@ -31,7 +30,13 @@ def quaternion_to_pitch(quaternion_xyzw: ArrayLike) -> NDArray[np.float64]:
 
     θ = atan2(−n_z, n_x) with n the body nose axis in NED. Unlike a ZYX Euler pitch it has no
     singularity at hover (θ = π/2) and recovers the angle of :func:`pitch_to_quaternion` exactly.
+    n is the first column of the rotation matrix, which scaled by ‖q‖² (atan2 does not mind) is
+    n_x = w² + x² − y² − z², n_z = 2(xz − wy): no ``Rotation`` object is built for a number the
+    nodes need on every message (≈ 60 µs each; tested equal to ``Rotation.apply``). Raises
+    ValueError, as ``Rotation.from_quat`` does, for a zero or NaN quaternion.
     """
-    rotation = Rotation.from_quat(np.asarray(quaternion_xyzw, dtype=float))
-    nose = rotation.apply(np.array([1.0, 0.0, 0.0]))
-    return np.arctan2(-nose[..., 2], nose[..., 0])
+    q = np.asarray(quaternion_xyzw, dtype=float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    if not np.all(x * x + y * y + z * z + w * w > 0.0):
+        raise ValueError(f"quaternion {q.tolist()} has zero or NaN norm")
+    return np.arctan2(2.0 * (w * y - x * z), w * w + x * x - y * y - z * z)

@@ -7,6 +7,7 @@ for the same tick and matching by stamp is exact.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from builtin_interfaces.msg import Time
 
@@ -39,9 +40,9 @@ class TickClock:
         if not self.rate_hz > 0.0:
             raise ValueError(f"control rate must be > 0 Hz, got {self.rate_hz}")
 
-    @property
+    @cached_property
     def period_ns(self) -> int:
-        """Δt in integer nanoseconds."""
+        """Δt in integer nanoseconds (computed once: nodes ask for it several times a tick)."""
         return round(NANOSECONDS_PER_SECOND / self.rate_hz)
 
     @property

@@ -291,8 +291,8 @@ class ControllerNode(StvtolNode):
             self.pending_since.pop(tick, None)
             self._control(tick, slot)
             self.next_tick = tick + 1
-            self.odom_stamps = {s for s in self.odom_stamps
-                                if s > tick * self.tick_clock.period_ns - 10**9}
+            oldest_kept_ns = tick * self.tick_clock.period_ns - 10**9
+            self.odom_stamps = {s for s in self.odom_stamps if s > oldest_kept_ns}
         for old in [k for k in self.pending if k < self.next_tick]:
             del self.pending[old]
             self.pending_since.pop(old, None)

@@ -111,13 +111,7 @@ class ESMC:
         u_p = self.model.interior_input(previous_input)
         u_a = u_p if actuator_state is None else self.model.interior_input(actuator_state)
         state = full_state(x1, x2, horizontal)
-        if actuator_state is None:
-            acceleration, b = self.model.accelerations_and_input_matrix(state, u_p)
-        else:
-            both = np.stack(np.broadcast_arrays(u_p, u_a), axis=-2)
-            accelerations, matrices = self.model.accelerations_and_input_matrix(
-                state[..., None, :], both)
-            acceleration, b = accelerations[..., 0, :], matrices[..., 1, :, :]
+        acceleration, b = self.model.accelerations_and_input_matrix(state, u_p, u_a)
         if g.decoupling == "diagonal":
             b = b * np.eye(2)
         check_input_matrix(b, g.min_det, g.max_condition)

@@ -7,6 +7,7 @@ Only the nodes import this module. Odometry from the bridge (or ground truth) is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,20 +41,20 @@ def measurement_from_odometry(message: Odometry, stamp_ns: int) -> Measurement:
     o = message.pose.pose.orientation
     v = message.twist.twist.linear
     w = message.twist.twist.angular
-    position = np.array([p.x, p.y, p.z], dtype=float)
-    quaternion = np.array([o.x, o.y, o.z, o.w], dtype=float)
-    velocity = np.array([v.x, v.y, v.z], dtype=float)
-    rates = np.array([w.x, w.y, w.z], dtype=float)
-    for name, value in (("pose.position", position), ("pose.orientation", quaternion),
-                        ("twist.linear", velocity), ("twist.angular", rates)):
-        if not np.all(np.isfinite(value)):
-            raise ValueError(f"odometry {name} is not finite: {value.tolist()}")
-    norm = np.linalg.norm(quaternion)
+    values = np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.x, v.y, v.z, w.x, w.y, w.z],
+                      dtype=float)
+    position, quaternion, velocity, rates = values[0:3], values[3:7], values[7:10], values[10:]
+    if not np.isfinite(values).all():
+        for name, value in (("pose.position", position), ("pose.orientation", quaternion),
+                            ("twist.linear", velocity), ("twist.angular", rates)):
+            if not np.isfinite(value).all():
+                raise ValueError(f"odometry {name} is not finite: {value.tolist()}")
+    norm = math.sqrt(float(quaternion @ quaternion))
     if abs(norm - 1.0) > 0.01:
         raise ValueError(f"odometry orientation has norm {norm:.4f}, not a unit quaternion")
     quaternion = quaternion / norm
-    rotation = Rotation.from_quat(quaternion)
-    velocity_ned = velocity if message.child_frame_id == MAP_NED else rotation.apply(velocity)
+    velocity_ned = (velocity if message.child_frame_id == MAP_NED
+                    else Rotation.from_quat(quaternion).apply(velocity))
     return Measurement(stamp_ns, position, quaternion, float(quaternion_to_pitch(quaternion)),
                        velocity_ned, rates)
 

@@ -19,10 +19,13 @@ observers and comes from the measurement (``horizontal``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stvtol_dynamics import layout as L
+from stvtol_dynamics.longitudinal import longitudinal_accelerations
 from stvtol_dynamics.nominal import INPUT_STEPS, STATE_STEPS, NominalLongitudinalModel
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.trim import hover_trim
@@ -35,8 +38,18 @@ INTERIOR_MARGIN = 1e-5
 #: State columns of J₁ (θ, z) and J₂ (q, w).
 JACOBIAN_COLUMNS = (L.LON_PITCH, L.LON_Z, L.LON_PITCH_RATE, L.LON_W)
 
+#: The columns :meth:`ChannelModel.f_and_jacobians` differences: the nominal model has no
+#: altitude term (constant air density, no ground effect), so ∂f/∂z ≡ 0 — its central
+#: difference would be exactly 0 — and those two rows are not evaluated (tested).
+DIFFERENCED_COLUMNS = (L.LON_PITCH, L.LON_PITCH_RATE, L.LON_W)
+
 #: Channel indices inside x₁, x₂, a and d̂.
 PITCH, ALTITUDE = 0, 1
+
+#: Up to this many model rows (one node's tick evaluates 2–13) are evaluated one by one on
+#: Python floats, the scalar path of :mod:`stvtol_dynamics.xp` (≈ 13 µs a row against
+#: ≈ 150 µs for one vectorised call on a handful of rows); larger batches stay vectorised.
+ROW_BY_ROW_LIMIT = 16
 
 
 def full_state(x1: ArrayLike, x2: ArrayLike, horizontal: ArrayLike | None = None) -> Array:
@@ -73,8 +86,32 @@ class ChannelModel:
         self.hover_x1 = np.array([trim.pitch, 0.0])
 
     def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
-        """a = (q̇, ẇ), shape (..., 2)."""
-        return self.nominal.channel_accelerations(state, inputs)
+        """a = (q̇, ẇ), shape (..., 2): ``NominalLongitudinalModel.channel_accelerations``,
+        row by row on floats for small batches (``ROW_BY_ROW_LIMIT``; same equations, equal to
+        the vectorised path within rounding)."""
+        state = np.asarray(state, dtype=float)
+        inputs = np.asarray(inputs, dtype=float)
+        shape = np.broadcast_shapes(state.shape[:-1], inputs.shape[:-1])
+        if math.prod(shape) > ROW_BY_ROW_LIMIT:
+            return self.nominal.channel_accelerations(state, inputs)
+        states = np.broadcast_to(state, shape + (6,)).reshape(-1, 6).tolist()
+        rows = np.broadcast_to(inputs, shape + (2,)).reshape(-1, 2).tolist()
+        values = [self._row_accelerations(x, u) for x, u in zip(states, rows, strict=True)]
+        return np.array(values, dtype=float).reshape(shape + (2,))
+
+    def _row_accelerations(self, state: list[float], inputs: list[float]) -> tuple[float, float]:
+        """(q̇, ẇ) of one row: the nominal model's input mapping (δ clipped to ±δ_max,
+        T = clip(σ_T, 0, 1)·T_max on both units, still air; NaN passes through)."""
+        p = self.params
+        limit = p.servo_max_deflection
+        deflection, throttle = inputs
+        deflection = limit if deflection > limit else -limit if deflection < -limit else deflection
+        throttle = 1.0 if throttle > 1.0 else 0.0 if throttle < 0.0 else throttle
+        thrust = throttle * p.max_thrust_per_unit
+        _, w_dot, q_dot = longitudinal_accelerations(
+            state[L.LON_U], state[L.LON_W], state[L.LON_PITCH], state[L.LON_PITCH_RATE],
+            thrust, thrust, deflection, deflection, 0.0, 0.0, p)
+        return q_dot, w_dot
 
     def split(self, state: ArrayLike, inputs: ArrayLike) -> tuple[Array, Array]:
         """(f(x), b(x, u)) of the observers' split: f = a(x, u₀), b = a(x, u) − a(x, u₀).
@@ -94,25 +131,34 @@ class ChannelModel:
 
     def f_and_jacobians(self, state: ArrayLike) -> tuple[Array, Array, Array]:
         """(f, J₁, J₂) at (x, u₀): J₁ = ∂f/∂(θ, z), J₂ = ∂f/∂(q, w) by central differences
-        with the nominal model's steps, all nine evaluations in one batched model call."""
+        with the nominal model's steps (∂f/∂z ≡ 0, see ``DIFFERENCED_COLUMNS``), all seven
+        evaluations in one model call."""
         state = np.asarray(state, dtype=float)
-        rows = np.broadcast_to(state[..., None, :], state.shape[:-1] + (9, 6)).copy()
-        for k, column in enumerate(JACOBIAN_COLUMNS):
+        count = 1 + 2 * len(DIFFERENCED_COLUMNS)
+        rows = np.broadcast_to(state[..., None, :], state.shape[:-1] + (count, 6)).copy()
+        for k, column in enumerate(DIFFERENCED_COLUMNS):
             rows[..., 1 + 2 * k, column] += STATE_STEPS[column]
             rows[..., 2 + 2 * k, column] -= STATE_STEPS[column]
         values = self.accelerations(rows, self.reference_input)
-        steps = STATE_STEPS[list(JACOBIAN_COLUMNS)]
+        steps = STATE_STEPS[list(DIFFERENCED_COLUMNS)]
         derivative = (values[..., 1::2, :] - values[..., 2::2, :]) / (2.0 * steps[:, None])
-        jacobian = np.swapaxes(derivative, -1, -2)  # (..., 2 outputs, 4 columns)
-        return values[..., 0, :], jacobian[..., 0:2], jacobian[..., 2:4]
+        jacobian = np.swapaxes(derivative, -1, -2)  # (..., 2 outputs, columns θ, q, w)
+        j1 = np.zeros(jacobian.shape[:-1] + (2,))
+        j1[..., 0] = jacobian[..., 0]
+        return values[..., 0, :], j1, jacobian[..., 1:3]
 
-    def accelerations_and_input_matrix(self, state: ArrayLike,
-                                       inputs: ArrayLike) -> tuple[Array, Array]:
-        """(a(x, u), B(x, u)) in one batched model call (central differences in u)."""
+    def accelerations_and_input_matrix(self, state: ArrayLike, inputs: ArrayLike,
+                                       matrix_inputs: ArrayLike | None = None
+                                       ) -> tuple[Array, Array]:
+        """(a(x, u), B(x, u_B)) in one model call: B by central differences in u about
+        u_B = ``matrix_inputs`` (default u) — five rows, a at u and B's four about u_B."""
         state = np.asarray(state, dtype=float)
         u = np.asarray(inputs, dtype=float)
-        shape = np.broadcast_shapes(state.shape[:-1], u.shape[:-1])
-        rows = np.broadcast_to(u[..., None, :], shape + (5, 2)).copy()
+        u_b = u if matrix_inputs is None else np.asarray(matrix_inputs, dtype=float)
+        shape = np.broadcast_shapes(state.shape[:-1], u.shape[:-1], u_b.shape[:-1])
+        rows = np.empty(shape + (5, 2))
+        rows[..., 0, :] = u
+        rows[..., 1:, :] = u_b[..., None, :]
         for k in range(2):
             rows[..., 1 + 2 * k, k] += INPUT_STEPS[k]
             rows[..., 2 + 2 * k, k] -= INPUT_STEPS[k]
