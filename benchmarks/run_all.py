@@ -16,7 +16,10 @@ Prints (not a test — nothing is asserted):
    the nodes' rosbags decoding (``stvtol_common.wire``) vs the raw bytes;
 8. the messaging floor: the planned paper_fawg_hover graph with relay nodes that only forward
    pre-serialized bytes, against the real graph — CPU per tick and real-time factor
-   (``src/stvtol_bringup/benchmarks/bench_plumbing.py``).
+   (``src/stvtol_bringup/benchmarks/bench_plumbing.py``);
+9. the Python each per-tick node spends per tick: a recorded run replayed into its
+   subscription callbacks, no DDS delivery (``src/stvtol_bringup/benchmarks/
+   bench_node_replay.py``).
 
     .venv/bin/python benchmarks/run_all.py [--quick]
 """
@@ -142,6 +145,9 @@ def main() -> int:
     print("8. messaging floor\n   " + script("src/stvtol_bringup/benchmarks/bench_plumbing.py",
                                                "--seconds", "2" if args.quick else "5")
           .replace("\n", "\n   "))
+    print("9. node Python per tick\n   " + script(
+        "src/stvtol_bringup/benchmarks/bench_node_replay.py", "--seconds",
+        "2" if args.quick else "5").replace("\n", "\n   "))
     return 0
 
 
