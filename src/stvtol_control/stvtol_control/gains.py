@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
@@ -65,8 +64,12 @@ def scfo_channel_gains(omega: float, j1: float = 0.0, j2: float = 0.0,
     a = scfo_channel_matrix(j1, j2)
     c = np.array([[1.0, 0.0, 0.0, 0.0]])
     if len(np.unique(np.round(ratios, 12))) == 4:
-        # Observer design as the dual state-feedback problem (Aᵀ, Cᵀ).
-        placed = scipy.signal.place_poles(a.T, c.T, poles)
+        # Observer design as the dual state-feedback problem (Aᵀ, Cᵀ). Imported here:
+        # scipy.signal takes ≈ 0.7 s to import, and the default design (equal poles) does not
+        # need it — every observer node start would pay it.
+        from scipy.signal import place_poles
+
+        placed = place_poles(a.T, c.T, poles)
         return placed.gain_matrix.ravel().astype(float)
     # Ackermann: L = p(A) O⁻¹ e₄ with p(s) = Π (s − p_i).
     observability = np.vstack([c @ np.linalg.matrix_power(a, k) for k in range(4)])
