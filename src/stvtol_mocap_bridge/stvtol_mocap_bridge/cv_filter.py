@@ -17,9 +17,15 @@ Why a Kalman filter and not finite differences: with σ = 1 mm and Δt = 5 ms, a
 has a velocity noise of √2·σ/Δt ≈ 0.28 m/s; the filter's steady-state velocity standard deviation
 (:func:`steady_state_covariance`) is an order of magnitude lower at the default q, at the cost of
 a lag that q sets (tests state both).
+
+:class:`AxesFilter` is the same filter for one stream (one (2, 3) state, one 2×2 covariance) in
+Python floats, with the matrix products written out: a per-sample numpy call on 2×2 matrices
+costs microseconds where the closed form costs tenths of one.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -73,6 +79,69 @@ def update(
     new_cov = i_kh @ covariance @ np.swapaxes(i_kh, -1, -2)
     new_cov += measurement_variance * gain[..., :, None] * gain[..., None, :]
     return new_state, new_cov
+
+
+class AxesFilter:
+    """:func:`predict` / :func:`update` for one stream of three axes, in Python floats.
+
+    State: ``value`` and ``rate`` (three floats each, one per axis; row 0 and row 1 of the (2, 3)
+    state), covariance P = [[p_vv, p_vr], [p_vr, p_rr]] shared by the axes. With F and Q as in
+    the module docstring, the products written out are
+
+        predict:  value ← value + Δt·rate
+                  p_vv ← (p_vv + Δt p_vr) + (p_vr + Δt p_rr) Δt + q Δt³/3
+                  p_vr ← p_vr + Δt p_rr + q Δt²/2,    p_rr ← p_rr + q Δt
+        update:   K = (p_vv, p_vr)/(p_vv + r);  value += K₀·residual, rate += K₁·residual
+                  P ← (I − KH) P (I − KH)ᵀ + r K Kᵀ  (Joseph form), with I − KH = [[1 − K₀, 0],
+                  [−K₁, 1]]
+
+    (tested against the array functions, which it equals to rounding).
+    """
+
+    __slots__ = ("value", "rate", "p_vv", "p_vr", "p_rr")
+
+    def __init__(self, value: Sequence[float], measurement_variance: float,
+                 rate_std: float) -> None:
+        """(Re)start from one measurement: rate 0, P = :func:`initial_covariance`."""
+        self.value = [float(v) for v in value]
+        self.rate = [0.0, 0.0, 0.0]
+        self.p_vv = float(measurement_variance)
+        self.p_vr = 0.0
+        self.p_rr = float(rate_std) ** 2
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """The (2, 3) state (row 0 value, row 1 rate)."""
+        return np.array([self.value, self.rate])
+
+    @property
+    def covariance(self) -> NDArray[np.float64]:
+        """The 2×2 covariance P."""
+        return np.array([[self.p_vv, self.p_vr], [self.p_vr, self.p_rr]])
+
+    def predict(self, dt: float, acceleration_psd: float) -> None:
+        """Time update over Δt [s]: S ← F S, P ← F P Fᵀ + Q."""
+        p_vv, p_vr, p_rr = self.p_vv, self.p_vr, self.p_rr
+        self.value = [v + dt * r for v, r in zip(self.value, self.rate, strict=True)]
+        self.p_vv = ((p_vv + dt * p_vr) + (p_vr + dt * p_rr) * dt
+                     + acceleration_psd * (dt**3 / 3.0))
+        self.p_vr = p_vr + dt * p_rr + acceleration_psd * (dt**2 / 2.0)
+        self.p_rr = p_rr + acceleration_psd * dt
+
+    def update(self, residual: Sequence[float], measurement_variance: float) -> None:
+        """Measurement update with the innovation ``residual`` = z − value (three floats)."""
+        p_vv, p_vr, p_rr = self.p_vv, self.p_vr, self.p_rr
+        gain_value = p_vv / (p_vv + measurement_variance)
+        gain_rate = p_vr / (p_vv + measurement_variance)
+        self.value = [v + gain_value * e for v, e in zip(self.value, residual, strict=True)]
+        self.rate = [r + gain_rate * e for r, e in zip(self.rate, residual, strict=True)]
+        keep = 1.0 - gain_value
+        # Row 1 of (I − KH) P; then the products with (I − KH)ᵀ, plus r K Kᵀ.
+        cross = p_vr - gain_rate * p_vv
+        self.p_vv = keep * keep * p_vv + measurement_variance * gain_value * gain_value
+        self.p_vr = keep * cross + measurement_variance * gain_value * gain_rate
+        self.p_rr = (-gain_rate * cross + (p_rr - gain_rate * p_vr)
+                     + measurement_variance * gain_rate * gain_rate)
 
 
 def initial_covariance(measurement_variance: float, rate_std: float) -> NDArray[np.float64]:

@@ -20,6 +20,12 @@ window ``[start, end)`` of ``dropout_windows_s``.
 Randomness: one ``numpy.random.Generator`` per batch row, seeded from that row's seed; every
 capture consumes the same fixed number of variates from each row's generator (9 normals,
 2 uniforms) whatever happens, so row i of a batch is exactly the run of seed i alone.
+
+Speed: the model is written once on pose components (``mocap_frames.Component``): Python floats
+for a single run (the ROS node: no numpy arithmetic, only the draws), batch columns
+otherwise, with the same IEEE-754 operations in the same order — so a batch row stays
+bit-identical to its seed alone. The composition with the noise is the closed-form Hamilton
+product (``mocap_frames.quaternion_product``); Exp is scipy's ``Rotation.from_rotvec``.
 """
 
 from __future__ import annotations
@@ -32,7 +38,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from stvtol_mocap_bridge.mocap_frames import MocapFrame, ned_to_mocap
+from stvtol_mocap_bridge.mocap_frames import (
+    Component,
+    MocapFrame,
+    component_sqrt,
+    component_where,
+    ned_to_mocap_components,
+    quaternion_product,
+)
 
 NANOSECONDS_PER_SECOND = 1_000_000_000
 
@@ -143,30 +156,63 @@ class MocapEmulator:
     ) -> MocapSample:
         config = self.config
         batch = self.batch_size
-        position = np.broadcast_to(np.asarray(position_ned, dtype=float), (batch, 3))
-        quaternion = np.broadcast_to(np.asarray(quaternion_frd_ned, dtype=float), (batch, 4))
-        normals = np.stack([g.standard_normal(9) for g in self.generators])  # (B, 9)
-        uniforms = np.stack([g.random(2) for g in self.generators])  # (B, 2)
+        position = _components(position_ned, batch, 3)
+        quaternion = _components(quaternion_frd_ned, batch, 4)
+        if batch == 1:
+            zero_quaternion = not any(quaternion)
+        else:
+            zero_quaternion = bool(np.any(np.all(np.stack(quaternion) == 0.0, axis=0)))
+        if zero_quaternion:
+            raise ValueError("Found zero norm quaternions in the true attitude")
+        draws = [(g.standard_normal(9), g.random(2)) for g in self.generators]
+        if batch == 1:
+            normals: list[Component] = draws[0][0].tolist()
+            uniforms: list[Component] = draws[0][1].tolist()
+        else:
+            normals = list(np.stack([n for n, _ in draws], axis=1))  # 9 columns of (B,)
+            uniforms = list(np.stack([u for _, u in draws], axis=1))  # 2 columns of (B,)
         self.captures += 1
 
         time_s = stamp_ns / NANOSECONDS_PER_SECOND
         scheduled_drop = any(start <= time_s < end for start, end in config.dropout_windows_s)
-        delivered = ~(uniforms[:, 0] < config.dropout_probability) & (not scheduled_drop)
+        delivered = (uniforms[0] >= config.dropout_probability) & (not scheduled_drop)
         scheduled_outlier = False
         times = config.outlier_times_s
         while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
             scheduled_outlier = True
             self._next_outlier += 1
-        outlier = (uniforms[:, 1] < config.outlier_probability) | scheduled_outlier
+        outlier = (uniforms[1] < config.outlier_probability) | scheduled_outlier
 
-        direction = normals[:, 6:9] / np.linalg.norm(normals[:, 6:9], axis=1, keepdims=True)
-        noisy_position = (position + config.position_noise_m * normals[:, 0:3]
-                          + np.where(outlier[:, None], config.outlier_magnitude_m * direction, 0.0))
-        noisy_attitude = (Rotation.from_quat(quaternion)
-                          * Rotation.from_rotvec(config.attitude_noise_rad * normals[:, 3:6]))
-        position_mocap, quaternion_mocap = ned_to_mocap(
-            noisy_position, noisy_attitude.as_quat(), config.frame)
+        d_x, d_y, d_z = normals[6:9]
+        direction_norm = component_sqrt(d_x * d_x + d_y * d_y + d_z * d_z)
+        noisy_position = [
+            p + config.position_noise_m * n
+            + component_where(outlier, config.outlier_magnitude_m * (d / direction_norm), 0.0)
+            for p, n, d in zip(position, normals[0:3], normals[6:9], strict=True)]
+        rotvec = [config.attitude_noise_rad * n for n in normals[3:6]]
+        attitude_noise = Rotation.from_rotvec(rotvec if batch == 1 else np.stack(rotvec, axis=1))
+        noise_quaternion = attitude_noise.as_quat()
+        noisy_attitude = quaternion_product(
+            quaternion, noise_quaternion.tolist() if batch == 1 else list(noise_quaternion.T))
+        position_mocap, quaternion_mocap = ned_to_mocap_components(
+            noisy_position, noisy_attitude, config.frame)
         return MocapSample(
-            capture_tick=int(tick), stamp_ns=int(stamp_ns), position=position_mocap,
-            quaternion_xyzw=quaternion_mocap, delivered=delivered, outlier=outlier,
+            capture_tick=int(tick), stamp_ns=int(stamp_ns),
+            position=_rows(position_mocap, batch), quaternion_xyzw=_rows(quaternion_mocap, batch),
+            delivered=np.atleast_1d(delivered), outlier=np.atleast_1d(outlier),
         )
+
+
+def _components(values: ArrayLike, batch: int, width: int) -> list[Component]:
+    """The ``width`` columns of a (B, width) input (or one that broadcasts to it): floats when
+    B = 1, else arrays of (B,)."""
+    array = np.asarray(values, dtype=float)
+    if batch == 1 and array.shape == (width,):
+        return array.tolist()
+    array = np.broadcast_to(array, (batch, width))
+    return array[0].tolist() if batch == 1 else list(array.T)
+
+
+def _rows(components: Sequence[Component], batch: int) -> NDArray[np.float64]:
+    """Components back to (B, n) rows."""
+    return np.array([components]) if batch == 1 else np.stack(components, axis=1)

@@ -10,10 +10,10 @@ are skipped, counted and logged (throttled) — a real mocap system would not se
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
@@ -130,15 +130,15 @@ class MocapEmulatorNode(StvtolNode):
             return
         p = msg.pose.pose.position
         o = msg.pose.pose.orientation
-        position = np.array([p.x, p.y, p.z])
-        quaternion = np.array([o.x, o.y, o.z, o.w])
-        if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion))
-                and np.linalg.norm(quaternion) > 0.0):
+        position = (p.x, p.y, p.z)
+        quaternion = (o.x, o.y, o.z, o.w)
+        norm = math.sqrt(sum(c * c for c in quaternion))
+        if not (all(map(math.isfinite, position + quaternion)) and norm > 0.0):
             self._skip(f"tick {tick}: NaN/Inf or zero quaternion in the pose")
             return
         self.last_tick = tick
-        for sample in self.emulator.step(tick, stamp_ns, position, quaternion / np.linalg.norm(
-                quaternion)):
+        for sample in self.emulator.step(tick, stamp_ns, position,
+                                         tuple(c / norm for c in quaternion)):
             self.outliers += int(sample.outlier[0] and sample.delivered[0])
             if not sample.delivered[0]:
                 self.dropped += 1

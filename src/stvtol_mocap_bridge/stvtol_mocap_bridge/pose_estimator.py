@@ -25,19 +25,34 @@ attitude — a multiplicative (error-state) constant-rate filter: prediction
 q⁻ = q ⊗ Exp(ω Δt) (body FRD rates), innovation r = Log(q⁻⁻¹ ⊗ q_meas) (body frame),
 correction (δθ, ω) ← K r, injection q ← q⁻ ⊗ Exp(δθ). The twist is in the child frame
 ``base_link_frd`` (REP-105): v_body = R_{N←F}ᵀ v_ned.
+
+Speed: a sample is handled in Python floats (validation, frame maps, the filters'
+:class:`~stvtol_mocap_bridge.cv_filter.AxesFilter`, the closed-form quaternion product); scipy's
+``Rotation`` does the rotation maps in two two-row ``Rotation`` objects per sample — Log of the
+innovation with R_{N←F} of the measurement (``as_rotvec``, ``as_matrix``), and Exp of the
+correction δθ with Exp(ω⁺Δt) of the next prediction (``from_rotvec``; the next sample uses it
+when its gap equals this one, as in lockstep, and builds its own otherwise) — where the
+straightforward composition of ``Rotation`` objects takes nine (≈ 0.1 ms).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
 from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from stvtol_mocap_bridge import cv_filter
-from stvtol_mocap_bridge.mocap_frames import MocapFrame, mocap_to_ned
+from stvtol_mocap_bridge.cv_filter import AxesFilter
+from stvtol_mocap_bridge.mocap_frames import (
+    MocapFrame,
+    mocap_to_ned_components,
+    normalised_quaternion,
+    quaternion_product,
+)
 
 NANOSECONDS_PER_SECOND = 1_000_000_000
 
@@ -161,15 +176,15 @@ class PoseEstimate:
 @dataclass
 class _FilterState:
     stamp_ns: int
-    position: NDArray[np.float64]  # (2, 3): NED position; NED velocity
-    position_cov: NDArray[np.float64]  # (2, 2)
-    attitude: Rotation  # FRD → NED, filtered
-    attitude_state: NDArray[np.float64]  # (2, 3): error angle (0 after injection); body rate
-    attitude_cov: NDArray[np.float64]  # (2, 2)
-    measured_position: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    measured_quaternion: NDArray[np.float64] = field(
-        default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
-    measured_matrix: NDArray[np.float64] = field(default_factory=lambda: np.eye(3))
+    position: AxesFilter  # NED position; NED velocity
+    attitude: tuple[float, float, float, float]  # FRD → NED (x, y, z, w), filtered, unit
+    attitude_filter: AxesFilter  # error angle (0 after injection); body FRD rate
+    measured_position: tuple[float, float, float]  # NED [m]
+    measured_quaternion: tuple[float, float, float, float]  # FRD → NED, canonical
+    measured_matrix: list[list[float]]  # R_{N←F} of the measured quaternion
+    #: (Δt, Exp(ω Δt)) for the next prediction, computed with the last injection on the guess
+    #: that the next gap equals the last one (always so in lockstep); None after a (re)start.
+    next_rate_step: tuple[float, list[float]] | None = None
 
 
 class MocapPoseEstimator:
@@ -215,32 +230,34 @@ class MocapPoseEstimator:
             self._count_dropouts(stamp_ns - self._last_seen_stamp_ns)
         if self._last_seen_stamp_ns is None or stamp_ns > self._last_seen_stamp_ns:
             self._last_seen_stamp_ns = stamp_ns
-        position = np.asarray(position_mocap, dtype=float).reshape(3)
-        quaternion = np.asarray(quaternion_mocap_xyzw, dtype=float).reshape(4)
-        if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion))):
+        position = np.asarray(position_mocap, dtype=float).reshape(3).tolist()
+        quaternion = np.asarray(quaternion_mocap_xyzw, dtype=float).reshape(4).tolist()
+        if not all(map(math.isfinite, position + quaternion)):
             return self._reject(Verdict.NON_FINITE)
-        norm = float(np.linalg.norm(quaternion))
+        x, y, z, w = quaternion
+        norm = math.sqrt(x * x + y * y + z * z + w * w)
         if norm == 0.0 or abs(norm - 1.0) > config.quaternion_norm_tolerance:
             return self._reject(Verdict.BAD_QUATERNION)
         if abs(norm - 1.0) > 1e-9:
             self.counters.normalised += 1
-        position_ned, quaternion_ned = mocap_to_ned(position, quaternion / norm, config.frame)
-        measured = Rotation.from_quat(quaternion_ned)
+        position_ned, quaternion_ned = mocap_to_ned_components(
+            position, [c / norm for c in quaternion], config.frame)
 
         if state is None:
-            return self._initialise(stamp_ns, position_ned, quaternion_ned, measured)
+            return self._initialise(stamp_ns, position_ned, quaternion_ned)
         gap_ns = stamp_ns - state.stamp_ns
         dt = gap_ns / NANOSECONDS_PER_SECOND
         if dt > config.reset_gap_s:
-            return self._initialise(stamp_ns, position_ned, quaternion_ned, measured)
-        displacement = float(np.linalg.norm(position_ned - state.measured_position))
+            return self._initialise(stamp_ns, position_ned, quaternion_ned)
+        displacement = math.sqrt(sum((a - b) ** 2 for a, b in zip(
+            position_ned, state.measured_position, strict=True)))
         # Rotation angle between unit quaternions: 2·arccos|⟨q₁, q₂⟩|.
-        rotation_angle = 2.0 * float(np.arccos(min(1.0, abs(float(np.dot(
-            state.measured_quaternion, quaternion_ned))))))
+        dot = sum(a * b for a, b in zip(state.measured_quaternion, quaternion_ned, strict=True))
+        rotation_angle = 2.0 * math.acos(min(1.0, abs(dot)))
         if (displacement > config.max_speed_mps * dt + config.jump_margin_m
                 or rotation_angle > config.max_angular_rate_radps * dt + config.jump_margin_rad):
             return self._reject(Verdict.JUMP)
-        return self._filter(stamp_ns, dt, position_ned, quaternion_ned, measured)
+        return self._filter(stamp_ns, dt, position_ned, quaternion_ned)
 
     def _missing(self, gap_ns: int) -> int:
         period = self.config.expected_period_ns
@@ -253,55 +270,67 @@ class MocapPoseEstimator:
             self.counters.gaps += 1
 
     def _initialise(
-        self, stamp_ns: int, position_ned: NDArray[np.float64],
-        quaternion_ned: NDArray[np.float64], measured: Rotation,
+        self, stamp_ns: int, position_ned: tuple[float, float, float],
+        quaternion_ned: tuple[float, float, float, float],
     ) -> tuple[Verdict, PoseEstimate]:
         config = self.config
         self.counters.accepted += 1
         self.counters.resets += 1
+        measured = Rotation.from_quat(quaternion_ned)
         self._state = _FilterState(
             stamp_ns=stamp_ns,
-            position=np.vstack([position_ned, np.zeros(3)]),
-            position_cov=cv_filter.initial_covariance(
-                config.position_noise_m**2, config.initial_velocity_std_mps),
-            attitude=measured,
-            attitude_state=np.zeros((2, 3)),
-            attitude_cov=cv_filter.initial_covariance(
-                config.attitude_noise_rad**2, config.initial_angular_rate_std_radps),
+            position=AxesFilter(position_ned, config.position_noise_m**2,
+                                config.initial_velocity_std_mps),
+            attitude=tuple(measured.as_quat().tolist()),  # type: ignore[arg-type]
+            attitude_filter=AxesFilter((0.0, 0.0, 0.0), config.attitude_noise_rad**2,
+                                       config.initial_angular_rate_std_radps),
             measured_position=position_ned,
             measured_quaternion=quaternion_ned,
-            measured_matrix=measured.as_matrix(),
+            measured_matrix=measured.as_matrix().tolist(),
         )
         return Verdict.RESET, self._estimate(reset=True)
 
     def _filter(
-        self, stamp_ns: int, dt: float, position_ned: NDArray[np.float64],
-        quaternion_ned: NDArray[np.float64], measured: Rotation,
+        self, stamp_ns: int, dt: float, position_ned: tuple[float, float, float],
+        quaternion_ned: tuple[float, float, float, float],
     ) -> tuple[Verdict, PoseEstimate]:
         config = self.config
         state = self._state
         assert state is not None
         # Position: linear constant-velocity filter.
-        prior, prior_cov = cv_filter.predict(
-            state.position, state.position_cov, dt, config.acceleration_psd)
-        state.position, state.position_cov = cv_filter.update(
-            prior, prior_cov, position_ned - prior[0], config.position_noise_m**2)
+        position = state.position
+        position.predict(dt, config.acceleration_psd)
+        position.update([z - v for z, v in zip(position_ned, position.value, strict=True)],
+                        config.position_noise_m**2)
         # Attitude: multiplicative constant-rate filter on the body-frame error angle.
-        rate = state.attitude_state[1]
-        predicted_attitude = state.attitude * Rotation.from_rotvec(rate * dt)
+        # q⁻ = q ⊗ Exp(ω Δt), normalised as scipy's composition is.
+        attitude = state.attitude_filter
+        if state.next_rate_step is not None and state.next_rate_step[0] == dt:
+            rate_step = state.next_rate_step[1]
+        else:
+            rate_step = Rotation.from_rotvec([r * dt for r in attitude.rate]).as_quat().tolist()
+        predicted = normalised_quaternion(quaternion_product(state.attitude, rate_step))
         # The nominal attitude already carries ω·Δt, so the error-state prior is (0, ω).
-        _, prior_att_cov = cv_filter.predict(
-            state.attitude_state, state.attitude_cov, dt, config.angular_acceleration_psd)
-        prior_att = np.vstack([np.zeros(3), rate])
-        innovation = (predicted_attitude.inv() * measured).as_rotvec()
-        posterior_att, state.attitude_cov = cv_filter.update(
-            prior_att, prior_att_cov, innovation, config.attitude_noise_rad**2)
-        state.attitude = predicted_attitude * Rotation.from_rotvec(posterior_att[0])
-        state.attitude_state = np.vstack([np.zeros(3), posterior_att[1]])
+        attitude.predict(dt, config.angular_acceleration_psd)
+        attitude.value = [0.0, 0.0, 0.0]
+        # r = Log(q⁻⁻¹ ⊗ q_meas) (q⁻ is unit: q⁻⁻¹ = (−x, −y, −z, w)); the measured R_{N←F} from
+        # the same two-row Rotation.
+        x, y, z, w = predicted
+        rotations = Rotation.from_quat(
+            [quaternion_product((-x, -y, -z, w), quaternion_ned), quaternion_ned])
+        innovation = rotations.as_rotvec()[0].tolist()
+        attitude.update(innovation, config.attitude_noise_rad**2)
+        # q ← q⁻ ⊗ Exp(δθ); the error angle is 0 again after the injection. The same two-row
+        # Rotation gives Exp(ω⁺ Δt) for the next sample (used if its gap is Δt too).
+        correction, next_rate_step = Rotation.from_rotvec(
+            [attitude.value, [r * dt for r in attitude.rate]]).as_quat().tolist()
+        state.next_rate_step = (dt, next_rate_step)
+        state.attitude = normalised_quaternion(quaternion_product(predicted, correction))
+        attitude.value = [0.0, 0.0, 0.0]
         state.stamp_ns = stamp_ns
         state.measured_position = position_ned
         state.measured_quaternion = quaternion_ned
-        state.measured_matrix = measured.as_matrix()
+        state.measured_matrix = rotations.as_matrix()[1].tolist()
         self.counters.accepted += 1
         return Verdict.ACCEPTED, self._estimate(reset=False)
 
@@ -309,23 +338,39 @@ class MocapPoseEstimator:
         config = self.config
         state = self._state
         assert state is not None
-        velocity_ned = state.position[1].copy()
-        velocity_body = state.measured_matrix.T @ velocity_ned  # R_{N←F}ᵀ v_ned
-        pose_cov = np.diag([config.position_noise_m**2] * 3 + [config.attitude_noise_rad**2] * 3)
-        filtered_cov = np.diag([state.position_cov[0, 0]] * 3 + [state.attitude_cov[0, 0]] * 3)
+        position, attitude = state.position, state.attitude_filter
+        velocity_ned = position.rate
+        # R_{N←F}ᵀ v_ned: column j of R dotted with v.
+        velocity_body = [sum(row[j] * v for row, v in zip(state.measured_matrix, velocity_ned,
+                                                          strict=True)) for j in range(3)]
+        measured_variances = [config.position_noise_m**2] * 3 + [config.attitude_noise_rad**2] * 3
         # Isotropic velocity covariance is invariant under the NED → body rotation.
-        twist_cov = np.diag([state.position_cov[1, 1]] * 3 + [state.attitude_cov[1, 1]] * 3)
         return PoseEstimate(
             stamp_ns=state.stamp_ns,
-            position_ned=state.measured_position.copy(),
-            quaternion_frd_ned=state.measured_quaternion.copy(),
-            filtered_position_ned=state.position[0].copy(),
-            filtered_quaternion_frd_ned=state.attitude.as_quat(canonical=True),
-            velocity_ned=velocity_ned,
-            velocity_body=velocity_body,
-            angular_rate_body=state.attitude_state[1].copy(),
-            pose_covariance=pose_cov,
-            filtered_pose_covariance=filtered_cov,
-            twist_covariance=twist_cov,
+            position_ned=np.array(state.measured_position),
+            quaternion_frd_ned=np.array(state.measured_quaternion),
+            filtered_position_ned=np.array(position.value),
+            filtered_quaternion_frd_ned=np.array(_scipy_canonical(state.attitude)),
+            velocity_ned=np.array(velocity_ned),
+            velocity_body=np.array(velocity_body),
+            angular_rate_body=np.array(attitude.rate),
+            pose_covariance=_diagonal(measured_variances),
+            filtered_pose_covariance=_diagonal([position.p_vv] * 3 + [attitude.p_vv] * 3),
+            twist_covariance=_diagonal([position.p_rr] * 3 + [attitude.p_rr] * 3),
             reset=reset,
         )
+
+
+def _diagonal(values: Sequence[float]) -> NDArray[np.float64]:
+    """diag(values) as a fresh 6×6 array."""
+    matrix = np.zeros((6, 6))
+    matrix.flat[::7] = values
+    return matrix
+
+
+def _scipy_canonical(q: Sequence[float]) -> tuple[float, ...]:
+    """q or −q, whichever scipy's ``as_quat(canonical=True)`` returns: −q when w < 0, or when
+    w = 0 and the first nonzero of x, y, z is negative."""
+    x, y, z, w = q
+    first_nonzero = next((c for c in (w, x, y, z) if c != 0.0), 0.0)
+    return tuple(-c for c in q) if first_nonzero < 0.0 else tuple(q)

@@ -78,3 +78,21 @@ def test_constant_acceleration_lag_matches_prediction():
     error = states[-1, 1, 0] - acceleration * t[-1]
     assert error == pytest.approx(lag_per_acceleration * acceleration, rel=1e-3)
     assert error < 0.0
+
+
+def test_axes_filter_equals_the_array_functions():
+    # The per-stream filter in Python floats (the bridge's path) against predict/update on one
+    # (2, 3) state: same equations, equal to rounding (rtol 1e-12), over varied Δt, q and r.
+    rng = np.random.default_rng(2)
+    for dt in (0.005, 0.01, 0.0033, 0.2):
+        axes = cv_filter.AxesFilter(rng.normal(size=3), R, 0.7)
+        state = np.vstack([axes.value, np.zeros(3)])
+        cov = cv_filter.initial_covariance(R, 0.7)
+        for _ in range(50):
+            residual = rng.normal(scale=0.01, size=3)
+            state, cov = cv_filter.predict(state, cov, dt, Q)
+            state, cov = cv_filter.update(state, cov, residual, R)
+            axes.predict(dt, Q)
+            axes.update(residual.tolist(), R)
+            np.testing.assert_allclose(axes.state, state, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(axes.covariance, cov, rtol=1e-12)

@@ -7,7 +7,15 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from stvtol_common.frames import pitch_to_quaternion, quaternion_to_pitch
-from stvtol_mocap_bridge.mocap_frames import mocap_to_ned, ned_to_mocap
+from stvtol_mocap_bridge.mocap_frames import (
+    canonical_quaternion,
+    mocap_to_ned,
+    mocap_to_ned_components,
+    ned_to_mocap,
+    ned_to_mocap_components,
+    normalised_quaternion,
+    quaternion_product,
+)
 
 S45 = np.sqrt(0.5)
 
@@ -88,3 +96,39 @@ def test_round_trip_random_batch(frame):
 def test_unknown_frame_is_refused():
     with pytest.raises(ValueError):
         mocap_to_ned([0, 0, 0], [0, 0, 0, 1], "zup-left")
+
+
+@pytest.mark.parametrize("frame", ["enu", "yup"])
+def test_component_functions_are_bit_identical_to_the_array_functions(frame):
+    # The per-sample paths (Python floats) and batch columns must give exactly what the array
+    # functions give, so the estimator and emulator nodes agree with the batch cores bit for bit.
+    rng = np.random.default_rng(8)
+    positions = rng.normal(size=(200, 3))
+    quaternions = Rotation.random(200, rng=rng).as_quat() * rng.uniform(0.5, 2.0, (200, 1))
+    for array_function, component_function in ((mocap_to_ned, mocap_to_ned_components),
+                                               (ned_to_mocap, ned_to_mocap_components)):
+        p_ref, q_ref = array_function(positions, quaternions, frame)
+        p_col, q_col = component_function(list(positions.T), list(quaternions.T), frame)
+        np.testing.assert_array_equal(np.stack(p_col, axis=1), p_ref)
+        np.testing.assert_array_equal(np.stack(q_col, axis=1), q_ref)
+        for i in range(0, 200, 7):
+            p_one, q_one = component_function(positions[i].tolist(), quaternions[i].tolist(),
+                                              frame)
+            assert all(type(c) is float for c in p_one + q_one)
+            np.testing.assert_array_equal(p_one, p_ref[i])
+            np.testing.assert_array_equal(q_one, q_ref[i])
+
+
+def test_quaternion_product_is_scipys_composition():
+    # Closed-form Hamilton product against scipy's Rotation composition (which normalises):
+    # equal to rounding, 1e-15 on unit quaternions.
+    rng = np.random.default_rng(9)
+    p = Rotation.random(300, rng=rng)
+    q = Rotation.random(300, rng=rng)
+    expected = (p * q).as_quat()
+    columns = quaternion_product(list(p.as_quat().T), list(q.as_quat().T))
+    np.testing.assert_allclose(np.stack(columns, axis=1), expected, rtol=0, atol=1e-15)
+    one = quaternion_product(p.as_quat()[0].tolist(), q.as_quat()[0].tolist())
+    np.testing.assert_allclose(normalised_quaternion(one), expected[0], rtol=0, atol=1e-15)
+    canonical = np.stack(canonical_quaternion(columns), axis=1)
+    np.testing.assert_allclose(canonical, (p * q).as_quat(canonical=True), rtol=0, atol=1e-15)
