@@ -14,10 +14,14 @@ divided by the airspeed and every term vanishes smoothly as V → 0; pitch dampi
 q̄ S c̄ C_mq (c̄ q / 2V) is computed as ¼ρ V S c̄² C_mq q for the same reason.
 
 All functions take scalars (one run, evaluated with ``math``) or arrays broadcasting over any
-leading batch shape (:mod:`stvtol_dynamics.xp`).
+leading batch shape (:mod:`stvtol_dynamics.xp`). Each picks its math namespace from its own
+arguments unless the caller passes ``xp`` (a caller that has already picked it for all its
+inputs: the helpers then skip the per-call type checks on the one-run hot path).
 """
 
 from __future__ import annotations
+
+from types import SimpleNamespace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,9 +32,9 @@ from stvtol_dynamics.xp import namespace
 Array = NDArray[np.float64]
 
 
-def stall_blend(alpha: Array, p: VehicleParameters) -> Array:
+def stall_blend(alpha: Array, p: VehicleParameters, xp: SimpleNamespace | None = None) -> Array:
     """σ(α) ∈ [0, 1]: 0 for attached flow (|α| < α₀), 1 beyond stall."""
-    xp = namespace(alpha)
+    xp = xp or namespace(alpha)
     half_rate, stall = 0.5 * p.stall_transition_rate, p.stall_angle
     # logistic s(x) = ½(1 + tanh(x/2)): never overflows, cheaper than two exponentials.
     return 1.0 - 0.25 * (1.0 - xp.tanh(half_rate * (alpha - stall))) * (
@@ -38,10 +42,12 @@ def stall_blend(alpha: Array, p: VehicleParameters) -> Array:
     )
 
 
-def aero_coefficients(alpha: Array, p: VehicleParameters) -> tuple[Array, Array, Array]:
+def aero_coefficients(
+    alpha: Array, p: VehicleParameters, xp: SimpleNamespace | None = None
+) -> tuple[Array, Array, Array]:
     """(C_L, C_D, C_m) at angle of attack α [rad] ∈ [−π, π] (module docstring formulas)."""
-    xp = namespace(alpha)
-    blend = stall_blend(alpha, p)
+    xp = xp or namespace(alpha)
+    blend = stall_blend(alpha, p, xp)
     attached = 1.0 - blend
     sin_alpha = xp.sin(alpha)
     sin_squared = sin_alpha * sin_alpha
@@ -59,7 +65,8 @@ def aero_coefficients(alpha: Array, p: VehicleParameters) -> tuple[Array, Array,
 
 
 def wing_section_loads(
-    axial_air_speed: Array, normal_air_speed: Array, area: float, p: VehicleParameters
+    axial_air_speed: Array, normal_air_speed: Array, area: float, p: VehicleParameters,
+    xp: SimpleNamespace | None = None,
 ) -> tuple[Array, Array, Array]:
     """Body-axis force (X, Z) [N] and static pitch moment M [N·m] of wing section(s).
 
@@ -67,10 +74,10 @@ def wing_section_loads(
     of the vehicle's velocity relative to the air at the section [m/s]; α = atan2(w_a, u_a).
     X = ½ρA·V(−C_D u_a + C_L w_a), Z = ½ρA·V(−C_D w_a − C_L u_a), M = ½ρV²·A c̄ C_m(α).
     """
-    xp = namespace(axial_air_speed, normal_air_speed)
+    xp = xp or namespace(axial_air_speed, normal_air_speed)
     speed = xp.hypot(axial_air_speed, normal_air_speed)
     alpha = xp.arctan2(normal_air_speed, axial_air_speed)
-    lift, drag, moment = aero_coefficients(alpha, p)
+    lift, drag, moment = aero_coefficients(alpha, p, xp)
     half_rho_area_speed = (0.5 * p.air_density) * area * speed
     force_x = half_rho_area_speed * (lift * normal_air_speed - drag * axial_air_speed)
     force_z = half_rho_area_speed * (-drag * normal_air_speed - lift * axial_air_speed)
@@ -86,6 +93,7 @@ def longitudinal_loads(
     deflection_left: Array,
     deflection_right: Array,
     p: VehicleParameters,
+    xp: SimpleNamespace | None = None,
 ) -> tuple[Array, Array, Array]:
     """Body-axis aerodynamic X, Z [N] and pitch moment M_a [N·m] of the whole wing.
 
@@ -95,18 +103,19 @@ def longitudinal_loads(
     air-relative velocity is (u_a + Δu_i cos δ_i, w_a − Δu_i sin δ_i). The rest of the wing
     sees the free stream. Pitch damping uses the free stream only: M_q = ¼ρ V S c̄² C_mq q.
     """
-    xp = namespace(axial_air_speed, normal_air_speed, deflection_left)
+    xp = xp or namespace(axial_air_speed, normal_air_speed, pitch_rate, slipstream_left,
+                         slipstream_right, deflection_left, deflection_right)
     slip_area = p.slipstream_area_per_unit
     x_free, z_free, m_free = wing_section_loads(
-        axial_air_speed, normal_air_speed, p.wing_area - 2.0 * slip_area, p
+        axial_air_speed, normal_air_speed, p.wing_area - 2.0 * slip_area, p, xp
     )
     x_left, z_left, m_left = wing_section_loads(
         axial_air_speed + slipstream_left * xp.cos(deflection_left),
-        normal_air_speed - slipstream_left * xp.sin(deflection_left), slip_area, p,
+        normal_air_speed - slipstream_left * xp.sin(deflection_left), slip_area, p, xp,
     )
     x_right, z_right, m_right = wing_section_loads(
         axial_air_speed + slipstream_right * xp.cos(deflection_right),
-        normal_air_speed - slipstream_right * xp.sin(deflection_right), slip_area, p,
+        normal_air_speed - slipstream_right * xp.sin(deflection_right), slip_area, p, xp,
     )
     speed = xp.hypot(axial_air_speed, normal_air_speed)
     damping = 0.25 * p.air_density * speed * p.wing_area * p.mean_chord**2 * p.pitch_damping

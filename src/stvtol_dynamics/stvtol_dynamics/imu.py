@@ -45,8 +45,10 @@ class ImuModel:
         self.accel_bias = self._draw(noise.accel_bias)
 
     def _draw(self, scale: float) -> Array:
-        samples = np.stack([g.normal(0.0, 1.0, 3) for g in self.generators]) * scale
-        return samples if self.batched else samples[0]
+        """3 standard normals per run times ``scale``: (3,) for one run, (runs, 3) else."""
+        if not self.batched:
+            return self.generators[0].normal(0.0, 1.0, 3) * scale
+        return np.stack([g.normal(0.0, 1.0, 3) for g in self.generators]) * scale
 
     def measure(self, body_rates: Array, specific_force: Array) -> tuple[Array, Array]:
         """(gyro [rad/s], accelerometer [m/s²]) for true body rates and specific force."""

@@ -34,12 +34,20 @@ def rk4_step(
     lumped: Array,
     duration: float,
     substeps: int,
+    initial_rate: Array | None = None,
 ) -> Array:
-    """Advance ``state`` by ``duration`` [s] in ``substeps`` RK4 steps; returns a new array."""
+    """Advance ``state`` by ``duration`` [s] in ``substeps`` RK4 steps; returns a new array.
+
+    ``initial_rate``: f(state, inputs), the first stage k₁ of the first substep, when the
+    caller has already evaluated it (the plant computes it for the disturbance truth).
+    """
     h = duration / substeps
     x = np.array(state, dtype=float, copy=True)
-    for _ in range(substeps):
-        k1 = model.derivative(x, command, wind, lumped)
+    for substep in range(substeps):
+        if substep == 0 and initial_rate is not None:
+            k1 = initial_rate
+        else:
+            k1 = model.derivative(x, command, wind, lumped)
         k2 = model.derivative(x + 0.5 * h * k1, command, wind, lumped)
         k3 = model.derivative(x + 0.5 * h * k2, command, wind, lumped)
         k4 = model.derivative(x + h * k3, command, wind, lumped)

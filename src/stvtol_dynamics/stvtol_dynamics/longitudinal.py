@@ -23,7 +23,7 @@ from stvtol_dynamics import layout as L
 from stvtol_dynamics.aerodynamics import longitudinal_loads
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.propulsion import motor_thrust_rate, servo_rate, slipstream_increment
-from stvtol_dynamics.xp import namespace
+from stvtol_dynamics.xp import SCALAR, namespace
 
 Array = NDArray[np.float64]
 
@@ -43,9 +43,11 @@ def longitudinal_accelerations(
 ) -> tuple[Array, Array, Array]:
     """(u̇, ẇ, q̇) [m/s², m/s², rad/s²] of the undisturbed 3-DOF equations (no d terms).
 
-    Scalars (one run) or arrays (a batch), see :mod:`stvtol_dynamics.xp`.
+    Scalars (one run) or arrays (a batch), see :mod:`stvtol_dynamics.xp`: the namespace is
+    picked once from all inputs and handed to the load and slipstream functions.
     """
-    xp = namespace(pitch, thrust_left, deflection_left)
+    xp = namespace(velocity_x, velocity_z, pitch, pitch_rate, thrust_left, thrust_right,
+                   deflection_left, deflection_right, wind_x, wind_z)
     cos_pitch, sin_pitch = xp.cos(pitch), xp.sin(pitch)
     air_x, air_z = velocity_x - wind_x, velocity_z - wind_z
     axial = cos_pitch * air_x - sin_pitch * air_z  # body u_b
@@ -54,11 +56,12 @@ def longitudinal_accelerations(
         axial,
         normal,
         pitch_rate,
-        slipstream_increment(thrust_left, axial, p),
-        slipstream_increment(thrust_right, axial, p),
+        slipstream_increment(thrust_left, axial, p, xp),
+        slipstream_increment(thrust_right, axial, p, xp),
         deflection_left,
         deflection_right,
         p,
+        xp,
     )
     thrust_x = thrust_left * xp.cos(pitch + deflection_left) + thrust_right * xp.cos(
         pitch + deflection_right
@@ -123,13 +126,15 @@ class LongitudinalModel:
         _, _, u, w, pitch, q, thrust_l, thrust_r, defl_l, defl_r = state.tolist()
         servo_l, servo_r, throttle_l, throttle_r = command.tolist()
         d_u, d_w, d_q = lumped.tolist()
+        wind_x, _, wind_z = wind.tolist()
         u_dot, w_dot, q_dot = longitudinal_accelerations(
-            u, w, pitch, q, thrust_l, thrust_r, defl_l, defl_r, float(wind[0]), float(wind[2]), p
+            u, w, pitch, q, thrust_l, thrust_r, defl_l, defl_r, wind_x, wind_z, p
         )
         return np.array([
             u, w, u_dot + d_u, w_dot + d_w, q, q_dot + d_q,
-            motor_thrust_rate(thrust_l, throttle_l, p), motor_thrust_rate(thrust_r, throttle_r, p),
-            servo_rate(defl_l, servo_l, p), servo_rate(defl_r, servo_r, p),
+            motor_thrust_rate(thrust_l, throttle_l, p, SCALAR),
+            motor_thrust_rate(thrust_r, throttle_r, p, SCALAR),
+            servo_rate(defl_l, servo_l, p, SCALAR), servo_rate(defl_r, servo_r, p, SCALAR),
         ])
 
     @staticmethod

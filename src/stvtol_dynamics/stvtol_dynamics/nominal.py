@@ -15,6 +15,8 @@ it: d = (actual acceleration) − a(x, u_commanded).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -36,20 +38,39 @@ class NominalLongitudinalModel:
         self.params = params
 
     def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
-        """(u̇, ẇ, q̇), shape (..., 3), for state (x, z, u, w, θ, q) and inputs (δ, σ_T)."""
+        """(u̇, ẇ, q̇), shape (..., 3), for state (x, z, u, w, θ, q) and inputs (δ, σ_T).
+
+        δ is clipped to ±δ_max and σ_T to [0, 1] (NaN passes through), T = σ_T·T_max on both
+        units, still air. One run (1-D state and inputs) is evaluated on Python floats, a batch
+        vectorised (:mod:`stvtol_dynamics.xp`)."""
         p = self.params
         x = np.asarray(state, dtype=float)
         u = np.asarray(inputs, dtype=float)
-        deflection = np.clip(u[..., 0], -p.servo_max_deflection, p.servo_max_deflection)
+        if x.ndim == 1 and u.ndim == 1:
+            return np.array(self.row_accelerations(x.tolist(), u.tolist()))
+        limit = p.servo_max_deflection
+        deflection = np.clip(u[..., 0], -limit, limit)
         thrust = np.clip(u[..., 1], 0.0, 1.0) * p.max_thrust_per_unit
-        zero = np.zeros_like(thrust)
         return np.stack(
             longitudinal_accelerations(
                 x[..., L.LON_U], x[..., L.LON_W], x[..., L.LON_PITCH], x[..., L.LON_PITCH_RATE],
-                thrust, thrust, deflection, deflection, zero, zero, p,
+                thrust, thrust, deflection, deflection, 0.0, 0.0, p,
             ),
             axis=-1,
         )
+
+    def row_accelerations(self, state: Sequence[float],
+                          inputs: Sequence[float]) -> tuple[float, float, float]:
+        """(u̇, ẇ, q̇) of one state (x, z, u, w, θ, q) and inputs (δ, σ_T) given as Python
+        floats, on the scalar path (:meth:`accelerations`' input mapping)."""
+        p = self.params
+        _, _, velocity_x, velocity_z, pitch, pitch_rate = state
+        deflection, throttle = inputs
+        limit = p.servo_max_deflection
+        deflection = min(max(deflection, -limit), limit)
+        thrust = min(max(throttle, 0.0), 1.0) * p.max_thrust_per_unit
+        return longitudinal_accelerations(velocity_x, velocity_z, pitch, pitch_rate, thrust,
+                                          thrust, deflection, deflection, 0.0, 0.0, p)
 
     def channel_accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
         """a = (q̇, ẇ), shape (..., 2): the accelerations of the x₂ = (q, w) channels."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -62,7 +63,11 @@ class VehicleParameterError(ValueError):
 
 @dataclass(frozen=True)
 class VehicleParameters:
-    """Physical parameters of the ST-VTOL (SI units; see ``config/vehicle.yaml``)."""
+    """Physical parameters of the ST-VTOL (SI units; see ``config/vehicle.yaml``).
+
+    The derived quantities (aspect ratio, disk area, …) are ``cached_property``: computed once
+    per (frozen) instance, since the physics reads them in every derivative evaluation.
+    """
 
     mass: float
     inertia_xx: float
@@ -98,22 +103,22 @@ class VehicleParameters:
     yaw_moment_slope: float
     yaw_damping: float
 
-    @property
+    @cached_property
     def aspect_ratio(self) -> float:
         """AR = b² / S."""
         return self.wing_span**2 / self.wing_area
 
-    @property
+    @cached_property
     def propeller_disk_area(self) -> float:
         """A = π D² / 4 [m²]."""
         return math.pi * self.propeller_diameter**2 / 4.0
 
-    @property
+    @cached_property
     def torque_per_thrust(self) -> float:
         """Q/T = C_Q·D / C_T [m] (from T = C_T ρ n² D⁴ and Q = C_Q ρ n² D⁵)."""
         return self.torque_coefficient * self.propeller_diameter / self.thrust_coefficient
 
-    @property
+    @cached_property
     def slipstream_area_per_unit(self) -> float:
         """Wing area washed by one propeller's slipstream, D·c̄ capped at S/2 [m²]."""
         return min(self.propeller_diameter * self.mean_chord, 0.5 * self.wing_area)

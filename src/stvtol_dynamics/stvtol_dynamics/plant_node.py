@@ -329,7 +329,9 @@ class PlantNode(StvtolNode):
                 self._deliver(COMMAND_TOPIC, tick, self.last_command)
 
     def _valid_sample(self, topic: str, values: np.ndarray, limit: float, what: str) -> bool:
-        if not np.all(np.isfinite(values)) or np.max(np.abs(values)) > limit:
+        """Every component finite and |component| ≤ ``limit`` (on floats: a 3-vector)."""
+        floats = values.tolist()
+        if not all(map(math.isfinite, floats)) or max(map(abs, floats)) > limit:
             self._count_bad("wind_rejected", f"rejected {what} sample on {topic}: "
                             f"{values.tolist()} (non-finite or beyond {limit:g})")
             return False
@@ -408,9 +410,10 @@ class PlantNode(StvtolNode):
     def _advance(self, tick: int, command: np.ndarray, wind: np.ndarray,
                  lumped: np.ndarray) -> None:
         stamp = self.tick_clock.stamp(tick)
-        disturbance = self.simulator.true_disturbance(command, wind, lumped)
+        rate = self.simulator.derivative(command, wind, lumped)  # also RK4's first stage
+        disturbance = self.simulator.true_disturbance(command, wind, lumped, rate)
         self.disturbance_pub.publish(self._disturbance_message(stamp, disturbance))
-        self.simulator.step(command, wind, lumped)
+        self.simulator.step(command, wind, lumped, rate)
         self.last_inputs = (command, wind, lumped)
         if tick % self.status_every == 0:
             self.status_pub.publish(self._status_message(stamp))
@@ -461,13 +464,16 @@ class PlantNode(StvtolNode):
     def _odom_message(self, stamp: object, truth: GroundTruth) -> object:
         """Ground truth as nav_msgs/Odometry: NED position, FRD→NED quaternion, FRD body
         velocity [m/s] and rates [rad/s] (DESIGN.md §3)."""
-        return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, truth.position, truth.quaternion,
-                             truth.velocity_body, truth.body_rates)
+        # Lists of floats: the builder converts element by element, cheaper than from arrays.
+        return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, truth.position.tolist(),
+                             truth.quaternion.tolist(), truth.velocity_body.tolist(),
+                             truth.body_rates.tolist())
 
     def _imu_message(self, stamp: object, gyro: np.ndarray, accel: np.ndarray) -> object:
         """sensor_msgs/Imu: gyro [rad/s], specific force [m/s²], diagonal noise covariances,
         no orientation estimate (REP-145)."""
-        return wire.imu(stamp, BASE_LINK_FRD, gyro, accel, *self.imu_covariances)
+        return wire.imu(stamp, BASE_LINK_FRD, gyro.tolist(), accel.tolist(),
+                        *self.imu_covariances)
 
     def _disturbance_message(self, stamp: object, disturbance: np.ndarray) -> object:
         """The true lumped disturbance as AccelStamped: linear.x = d_u, linear.z = d_w

@@ -5,9 +5,14 @@ Thrust of unit i follows its throttle through a first-order motor lag,
 behind the disk is 2vᵢ with the momentum-theory induced velocity
 vᵢ = −V/2 + √(V²/4 + Tᵢ/(2ρA)), V ≥ 0 the axial inflow (a reversed inflow, e.g. a descent into
 the wake, is clamped to 0: vortex-ring states are outside this model).
+
+Scalars or batches as in :mod:`stvtol_dynamics.aerodynamics`, with the same optional ``xp``
+(the math namespace, when the caller has already picked it for all its inputs).
 """
 
 from __future__ import annotations
+
+from types import SimpleNamespace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,9 +23,10 @@ from stvtol_dynamics.xp import namespace
 Array = NDArray[np.float64]
 
 
-def motor_thrust_rate(thrust: Array, throttle: Array, p: VehicleParameters) -> Array:
+def motor_thrust_rate(thrust: Array, throttle: Array, p: VehicleParameters,
+                      xp: SimpleNamespace | None = None) -> Array:
     """Ṫ [N/s] of the motor lag towards σ·T_max (σ clipped to [0, 1])."""
-    xp = namespace(throttle)
+    xp = xp or namespace(throttle)
     target = xp.minimum(xp.maximum(throttle, 0.0), 1.0) * p.max_thrust_per_unit
     return (target - thrust) / p.motor_time_constant
 
@@ -30,9 +36,10 @@ def propeller_torque(thrust: Array, p: VehicleParameters) -> Array:
     return p.torque_per_thrust * thrust
 
 
-def slipstream_increment(thrust: Array, axial_inflow: Array, p: VehicleParameters) -> Array:
+def slipstream_increment(thrust: Array, axial_inflow: Array, p: VehicleParameters,
+                         xp: SimpleNamespace | None = None) -> Array:
     """Fully developed slipstream speed increment 2vᵢ [m/s] behind one propeller."""
-    xp = namespace(thrust, axial_inflow)
+    xp = xp or namespace(thrust, axial_inflow)
     inflow = xp.maximum(axial_inflow, 0.0)
     if p.air_density == 0.0:  # vacuum: no air, no slipstream
         return 0.0 * inflow * thrust
@@ -41,12 +48,13 @@ def slipstream_increment(thrust: Array, axial_inflow: Array, p: VehicleParameter
     return 2.0 * induced
 
 
-def servo_rate(deflection: Array, command: Array, p: VehicleParameters) -> Array:
+def servo_rate(deflection: Array, command: Array, p: VehicleParameters,
+               xp: SimpleNamespace | None = None) -> Array:
     """δ̇ [rad/s] of a servo: first-order lag to the angle-limited command, rate-limited.
 
     δ̇ = clip((clip(δ_cmd, ±δ_max) − δ)/τ_s, ±δ̇_max).
     """
-    xp = namespace(deflection, command)
+    xp = xp or namespace(deflection, command)
     limit, rate_limit = p.servo_max_deflection, p.servo_max_rate
     target = xp.minimum(xp.maximum(command, -limit), limit)
     rate = (target - deflection) / p.servo_time_constant

@@ -5,10 +5,17 @@ control period (RK4 substeps at the physics rate, DESIGN.md §4), computes the t
 disturbance d = (actual acceleration) − (nominal-model acceleration with the commanded inputs)
 (DESIGN.md §5), the ground-truth outputs and the divergence checks. No ROS in here: the
 ``plant`` node, the batch simulator and the tests all drive this class.
+
+A single run (1-D state) is the plant node's case, 200 times a second: its inputs, ground truth
+and checks are handled on Python floats (a numpy call on a 3-vector costs more than the
+arithmetic), its batch twin vectorised; tests hold the two equal. The derivative at the tick
+state is evaluated once for the disturbance truth and reused as RK4's first stage
+(``rate`` arguments).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,25 +118,31 @@ class PlantSimulator:
         if values.shape != (L.COMMAND_SIZE,):
             return CommandCheck(None, 0, f"command has {values.size} values, expected 4 "
                                          f"({', '.join(L.JOINT_NAMES)})")
-        if not np.all(np.isfinite(values)):
-            bad = [L.JOINT_NAMES[i] for i in np.flatnonzero(~np.isfinite(values))]
+        floats = values.tolist()
+        bad = [name for name, value in zip(L.JOINT_NAMES, floats, strict=True)
+               if not math.isfinite(value)]
+        if bad:
             return CommandCheck(None, 0, f"non-finite command on {', '.join(bad)}")
         limit = self.params.servo_max_deflection
-        clipped = values.copy()
-        clipped[:2] = np.clip(values[:2], -limit, limit)
-        clipped[2:] = np.clip(values[2:], 0.0, 1.0)
-        changed = np.flatnonzero(clipped != values)
-        if changed.size:
-            names = ", ".join(f"{L.JOINT_NAMES[i]}={values[i]:.4g}" for i in changed)
-            return CommandCheck(clipped, int(changed.size), f"clamped out-of-range {names}")
-        return CommandCheck(clipped, 0, None)
+        left_servo, right_servo, left_motor, right_motor = floats
+        clipped = [min(max(left_servo, -limit), limit), min(max(right_servo, -limit), limit),
+                   min(max(left_motor, 0.0), 1.0), min(max(right_motor, 0.0), 1.0)]
+        changed = [i for i in range(L.COMMAND_SIZE) if clipped[i] != floats[i]]
+        if changed:
+            names = ", ".join(f"{L.JOINT_NAMES[i]}={floats[i]:.4g}" for i in changed)
+            return CommandCheck(np.array(clipped), len(changed), f"clamped out-of-range {names}")
+        return CommandCheck(np.array(clipped), 0, None)
 
     # -- dynamics --------------------------------------------------------------------------
-    def step(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike) -> None:
-        """Integrate one control period with the inputs held (zero-order hold)."""
+    def step(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike,
+             rate: Array | None = None) -> None:
+        """Integrate one control period with the inputs held (zero-order hold).
+
+        ``rate``: :meth:`derivative` of the current state for these inputs, when the caller
+        already has it (it is RK4's first stage)."""
         self.state = rk4_step(
             self.model, self.state, np.asarray(command, float), np.asarray(wind, float),
-            np.asarray(lumped, float), self.control_period, self.physics_substeps,
+            np.asarray(lumped, float), self.control_period, self.physics_substeps, rate,
         )
         self.time += self.control_period
 
@@ -139,25 +152,33 @@ class PlantSimulator:
                                      np.asarray(wind, float), np.asarray(lumped, float))
 
     def actual_accelerations(self, command: ArrayLike, wind: ArrayLike,
-                             lumped: ArrayLike) -> Array:
-        """(u̇, ẇ, q̇) of the true plant now: NED accelerations and body pitch acceleration."""
-        rate = self.derivative(command, wind, lumped)
+                             lumped: ArrayLike, rate: Array | None = None) -> Array:
+        """(u̇, ẇ, q̇) of the true plant now: NED accelerations and body pitch acceleration
+        (``rate``: :meth:`derivative` for these inputs, when the caller already has it)."""
+        if rate is None:
+            rate = self.derivative(command, wind, lumped)
         if self.model_name == "3dof":
             return rate[..., [L.LON_U, L.LON_W, L.LON_PITCH_RATE]]
         return rate[..., [3, 5, 11]]
 
-    def true_disturbance(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike) -> Array:
+    def true_disturbance(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike,
+                         rate: Array | None = None) -> Array:
         """d = (d_u, d_w, d_q): actual minus nominal-model acceleration (DESIGN.md §5).
 
         The nominal model sees the commanded inputs (common δ = mean servo command, common
         σ_T = mean throttle), still air and no disturbance; so d collects wind, the injected
-        lumped disturbance, actuator lag, asymmetry and any plant/model mismatch.
+        lumped disturbance, actuator lag, asymmetry and any plant/model mismatch. ``rate``:
+        :meth:`derivative` for these inputs, when the caller already has it.
         """
         command = np.asarray(command, float)
-        actual = self.actual_accelerations(command, wind, lumped)
-        inputs = np.stack([0.5 * (command[..., L.LEFT_SERVO] + command[..., L.RIGHT_SERVO]),
-                           0.5 * (command[..., L.LEFT_MOTOR] + command[..., L.RIGHT_MOTOR])],
-                          axis=-1)
+        actual = self.actual_accelerations(command, wind, lumped, rate)
+        if command.ndim == 1:
+            left_servo, right_servo, left_motor, right_motor = command.tolist()
+            inputs = np.array([0.5 * (left_servo + right_servo), 0.5 * (left_motor + right_motor)])
+        else:
+            inputs = np.stack([0.5 * (command[..., L.LEFT_SERVO] + command[..., L.RIGHT_SERVO]),
+                               0.5 * (command[..., L.LEFT_MOTOR] + command[..., L.RIGHT_MOTOR])],
+                              axis=-1)
         nominal = self.nominal.accelerations(self.model.longitudinal_state(self.state), inputs)
         return actual - nominal
 
@@ -165,8 +186,16 @@ class PlantSimulator:
     def ground_truth(self) -> GroundTruth:
         """Position, attitude, velocities and rates of the current state."""
         longitudinal = self.model.longitudinal_state(self.state)
+        s = self.state
+        if self.model_name == "3dof" and s.ndim == 1:
+            x, z, u, w, pitch, q = longitudinal.tolist()
+            half = 0.5 * pitch
+            sin_half, cos_half = math.sin(half), math.cos(half)
+            body_u, body_w = _pitch_quaternion_to_body(sin_half, cos_half, u, w)
+            return GroundTruth(np.array([x, 0.0, z]), np.array([0.0, sin_half, 0.0, cos_half]),
+                               np.array([u, 0.0, w]), np.array([body_u, 0.0, body_w]),
+                               np.array([0.0, q, 0.0]), longitudinal)
         if self.model_name == "3dof":
-            s = self.state
             half = 0.5 * s[..., L.LON_PITCH]
             zeros = np.zeros_like(half)
             quaternion = np.stack([zeros, np.sin(half), zeros, np.cos(half)], axis=-1)
@@ -174,7 +203,6 @@ class PlantSimulator:
             velocity = np.stack([s[..., L.LON_U], zeros, s[..., L.LON_W]], axis=-1)
             rates = np.stack([zeros, s[..., L.LON_PITCH_RATE], zeros], axis=-1)
         else:
-            s = self.state
             quaternion = s[..., L.SIX_QUATERNION].copy()
             position = s[..., L.SIX_POSITION].copy()
             velocity = s[..., L.SIX_VELOCITY].copy()
@@ -188,13 +216,19 @@ class PlantSimulator:
         """Accelerometer truth R(q)ᵀ(v̇ − g e_z) in body FRD [m/s²] (``truth``: the current
         :meth:`ground_truth`, when the caller already has it)."""
         rate = self.derivative(command, wind, lumped)
+        truth = truth or self.ground_truth()
+        if self.model_name == "3dof" and rate.ndim == 1:
+            _, sin_half, _, cos_half = truth.quaternion.tolist()
+            u_dot, w_dot = rate[L.LON_U : L.LON_W + 1].tolist()
+            body_x, body_z = _pitch_quaternion_to_body(sin_half, cos_half, u_dot,
+                                                       w_dot - self.params.gravity)
+            return np.array([body_x, 0.0, body_z])
         if self.model_name == "3dof":
             zeros = np.zeros_like(rate[..., L.LON_U])
             acceleration = np.stack([rate[..., L.LON_U], zeros, rate[..., L.LON_W]], axis=-1)
         else:
             acceleration = rate[..., L.SIX_VELOCITY]
         acceleration = acceleration - np.array([0.0, 0.0, self.params.gravity])
-        truth = truth or self.ground_truth()
         return np.einsum("...ji,...j->...i", rotation_matrices(truth.quaternion), acceleration)
 
     def divergence(self, truth: GroundTruth | None = None) -> str | None:
@@ -204,18 +238,46 @@ class PlantSimulator:
             return f"state became non-finite at t={self.time:.3f} s"
         truth = truth or self.ground_truth()
         limits = self.limits
-        if np.any(truth.position[..., 2] >= limits.ground_z):
-            return (f"ground impact at t={self.time:.3f} s (z={np.max(truth.position[..., 2]):.2f}"
+        deepest, distance, tilt, rate = _worst_case(truth)
+        if deepest >= limits.ground_z:
+            return (f"ground impact at t={self.time:.3f} s (z={deepest:.2f}"
                     f" m ≥ ground {limits.ground_z} m)")
-        if np.any(np.linalg.norm(truth.position, axis=-1) > limits.max_distance):
+        if distance > limits.max_distance:
             return f"vehicle left the {limits.max_distance} m flight volume at t={self.time:.3f} s"
-        x, y, z, w = (truth.quaternion[..., i] for i in range(4))
-        nose_up = -2.0 * (x * z - w * y)  # −(R e_x)_z: the nose's upward NED component
-        tilt = np.arccos(np.clip(nose_up, -1.0, 1.0))
-        if np.any(tilt > limits.max_tilt_from_vertical):
-            return (f"attitude runaway at t={self.time:.3f} s: nose {np.degrees(tilt.max()):.1f}° "
+        if tilt > limits.max_tilt_from_vertical:
+            return (f"attitude runaway at t={self.time:.3f} s: nose {math.degrees(tilt):.1f}° "
                     f"from vertical > {np.degrees(limits.max_tilt_from_vertical):.0f}°")
-        if np.any(np.abs(truth.body_rates) > limits.max_body_rate):
+        if rate > limits.max_body_rate:
             return (f"attitude runaway at t={self.time:.3f} s: body rate "
-                    f"{np.abs(truth.body_rates).max():.1f} rad/s > {limits.max_body_rate}")
+                    f"{rate:.1f} rad/s > {limits.max_body_rate}")
         return None
+
+
+def _pitch_quaternion_to_body(sin_half: float, cos_half: float, north: float,
+                              down: float) -> tuple[float, float]:
+    """Body (x, z) components Rᵀ(q)(north, 0, down) for the pitch-only quaternion
+    q = (0, sin θ/2, 0, cos θ/2) of the 3-DOF model (its body y component is 0).
+
+    Written with :func:`rotation_matrices`' entries for x = z = 0 (R₀₀ = R₂₂ = 1 − 2y²,
+    R₀₂ = −R₂₀ = 2wy), so one run rounds exactly like the batch path.
+    """
+    yy, wy = sin_half * sin_half, cos_half * sin_half
+    diagonal, off_diagonal = 1 - 2 * yy, 2 * wy
+    return diagonal * north - off_diagonal * down, off_diagonal * north + diagonal * down
+
+
+def _worst_case(truth: GroundTruth) -> tuple[float, float, float, float]:
+    """Over the batch: the largest NED z [m], distance from the origin [m], nose tilt from
+    vertical arccos(−(R e_x)_z) [rad] and body rate magnitude |ω_i| [rad/s]."""
+    if truth.position.ndim == 1:  # one run: on floats
+        north, east, down = truth.position.tolist()
+        x, y, z, w = truth.quaternion.tolist()
+        nose_up = -2.0 * (x * z - w * y)  # −(R e_x)_z: the nose's upward NED component
+        return (down, math.hypot(north, east, down), math.acos(min(max(nose_up, -1.0), 1.0)),
+                max(abs(value) for value in truth.body_rates.tolist()))
+    x, y, z, w = (truth.quaternion[..., i] for i in range(4))
+    nose_up = -2.0 * (x * z - w * y)
+    return (float(np.max(truth.position[..., 2])),
+            float(np.max(np.linalg.norm(truth.position, axis=-1))),
+            float(np.max(np.arccos(np.clip(nose_up, -1.0, 1.0)))),
+            float(np.max(np.abs(truth.body_rates))))

@@ -31,9 +31,14 @@ ARRAY = SimpleNamespace(
 )
 
 
+#: What counts as a real scalar (numpy.float64 is a float subclass). A tuple, not ``float | int``:
+#: ``isinstance`` is about twice as fast with one, and this runs ~17 times per derivative.
+_REAL_SCALARS = (float, int)
+
+
 def namespace(*values: Any) -> SimpleNamespace:
     """``SCALAR`` when every value is a real scalar (float, int, numpy float), else ``ARRAY``."""
     for value in values:
-        if not isinstance(value, float | int):
+        if not isinstance(value, _REAL_SCALARS):
             return ARRAY
     return SCALAR

@@ -43,7 +43,12 @@ from stvtol_common.timing import (
 )
 from stvtol_wind.dryden_wind import SHAPING_CHOICES, DrydenWind, DrydenWindParameters
 from stvtol_wind.lumped import D_Q, D_W, LumpedDryden, LumpedDrydenParameters
-from stvtol_wind.node_support import FaultCounters, declare_checked, odometry_position_velocity
+from stvtol_wind.node_support import (
+    FaultCounters,
+    declare_checked,
+    odometry_position,
+    odometry_position_velocity,
+)
 
 MODE_VELOCITY, MODE_LUMPED = "velocity", "lumped"
 ODOM_TOPIC = "/stvtol/ground_truth/odom"
@@ -160,7 +165,11 @@ class DrydenNode(StvtolNode):
 
     # ----------------------------------------------------------------- inputs
     def _on_odometry(self, message: Odometry) -> None:
-        decoded = odometry_position_velocity(message)
+        if self._dryden is not None:
+            decoded = odometry_position_velocity(message)
+        else:  # lumped: the state is only checked (no velocity rotation needed)
+            position = odometry_position(message)
+            decoded = None if position is None else (position, self._velocity)
         if decoded is None:
             self._faults.count(
                 "invalid_state",

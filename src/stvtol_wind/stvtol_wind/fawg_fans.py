@@ -21,14 +21,19 @@ class FanSpinUp:
     def __init__(self, shape: tuple[int, ...], time_constant: float) -> None:
         self.time_constant = non_negative("spin_up_time_constant", time_constant)
         self.speeds = np.zeros(shape)
+        #: (Δt, exp(−Δt/τ)) of the last step: the node steps by the same Δt every tick.
+        self._decay: tuple[float, float] | None = None
 
     def step(self, commanded_speeds: ArrayLike, dt: float) -> NDArray[np.float64]:
         """Advance by Δt [s] ≥ 0 towards ``commanded_speeds`` [m/s]; return the speeds."""
         dt = non_negative("dt", dt)
-        target = np.broadcast_to(np.asarray(commanded_speeds, dtype=float), self.speeds.shape)
+        target = np.asarray(commanded_speeds, dtype=float)
+        if target.shape != self.speeds.shape:
+            target = np.broadcast_to(target, self.speeds.shape)
         if self.time_constant == 0.0:
             self.speeds = target.copy()
         else:
-            decay = np.exp(-dt / self.time_constant)
-            self.speeds = target + (self.speeds - target) * decay
+            if self._decay is None or self._decay[0] != dt:
+                self._decay = (dt, np.exp(-dt / self.time_constant))
+            self.speeds = target + (self.speeds - target) * self._decay[1]
         return self.speeds

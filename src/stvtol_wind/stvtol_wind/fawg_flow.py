@@ -23,7 +23,9 @@ Assumptions and constants:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,7 +40,13 @@ DEFAULT_SPREAD_RATE = 0.11
 
 @dataclass(frozen=True)
 class FanJetFlow:
-    """Superposed Gaussian fan jets of a :class:`FanArrayGeometry`; ``spread_rate`` k > 0."""
+    """Superposed Gaussian fan jets of a :class:`FanArrayGeometry`; ``spread_rate`` k > 0.
+
+    The fan centres and b₀ depend on the (frozen) geometry only: computed once
+    (``cached_property``), not on every :meth:`wind_at` — the node calls it at 200 Hz, for one
+    point, whose distance, width and magnitude are then Python floats (the same operations as
+    the batch path, tested equal).
+    """
 
     geometry: FanArrayGeometry
     spread_rate: float = DEFAULT_SPREAD_RATE
@@ -46,10 +54,16 @@ class FanJetFlow:
     def __post_init__(self) -> None:
         positive("spread_rate", self.spread_rate)
 
-    @property
+    @cached_property
     def outlet_width(self) -> float:
         """b₀ = p·√(2/π) [m]."""
         return self.geometry.fan_pitch * np.sqrt(2.0 / np.pi)
+
+    @cached_property
+    def fan_centers(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Fan centres (y_i, z_i) [m] in the wall frame, each flat (R·C,) in row-major order."""
+        centers = self.geometry.fan_centers_ned().reshape(-1, 3)
+        return centers[:, 1].copy(), centers[:, 2].copy()
 
     def jet_width(self, distance: ArrayLike) -> NDArray[np.float64]:
         """b(d) = b₀ + k·d [m] for d ≥ 0."""
@@ -60,15 +74,29 @@ class FanJetFlow:
         speeds (batch + (R, C), broadcastable), shape batch + (3,)."""
         positions = self.geometry.to_wall_frame(np.asarray(positions_ned, dtype=float))
         batch_shape = positions.shape[:-1]
-        speeds = np.broadcast_to(
-            np.asarray(outlet_speeds, dtype=float),
-            batch_shape + (self.geometry.rows, self.geometry.cols),
-        ).reshape(batch_shape + (-1,))
-        centers = self.geometry.fan_centers_ned().reshape(-1, 3)
+        grid_shape = batch_shape + (self.geometry.rows, self.geometry.cols)
+        speeds = np.asarray(outlet_speeds, dtype=float)
+        if speeds.shape != grid_shape:
+            speeds = np.broadcast_to(speeds, grid_shape)
+        speeds = speeds.reshape(batch_shape + (-1,))
+        center_y, center_z = self.fan_centers
+        if not batch_shape:  # one point (the node, every tick): its scalars on floats
+            # The same rounding as before this shortcut: numpy squares an array as x·x (the
+            # widths), a scalar ** 2 (the width ratio) goes through pow().
+            x, y, z = positions.tolist()
+            distance = self.geometry.wall_x - x
+            width = float(self.outlet_width + self.spread_rate * max(distance, 0.0))
+            cutoff, ratio = CUTOFF_WIDTHS * width, float(self.outlet_width / width)
+            dy, dz = y - center_y, z - center_z
+            r2 = dy * dy + dz * dz
+            weight = np.where(r2 <= cutoff * cutoff, np.exp(-2.0 * r2 / (width * width)), 0.0)
+            momentum = np.sum(speeds**2 * weight) * ratio**2
+            magnitude = math.sqrt(momentum) if distance >= 0.0 else 0.0
+            return self.geometry.from_wall_frame(np.array([-magnitude, 0.0, 0.0]))
         distance = self.geometry.wall_x - positions[..., 0]
         width = self.jet_width(distance)[..., None]
-        dy = positions[..., 1, None] - centers[:, 1]
-        dz = positions[..., 2, None] - centers[:, 2]
+        dy = positions[..., 1, None] - center_y
+        dz = positions[..., 2, None] - center_z
         r2 = dy * dy + dz * dz
         weight = np.where(r2 <= (CUTOFF_WIDTHS * width) ** 2, np.exp(-2.0 * r2 / width**2), 0.0)
         momentum = np.sum(speeds**2 * weight, axis=-1) * (self.outlet_width / width[..., 0]) ** 2

@@ -42,7 +42,7 @@ from stvtol_common.timing import stamp_to_nanoseconds
 from stvtol_wind.fawg_generator import FanArraySettings, FanArrayWindGenerator, FanCommand
 from stvtol_wind.fawg_geometry import FanArrayGeometry
 from stvtol_wind.fawg_profile import BUILTIN_PROFILES, load_profile
-from stvtol_wind.node_support import FaultCounters, declare_checked, odometry_position_velocity
+from stvtol_wind.node_support import FaultCounters, declare_checked, odometry_position
 
 ODOM_TOPIC = "/stvtol/ground_truth/odom"
 WIND_TOPIC = "/wind/fawg/velocity"
@@ -173,15 +173,15 @@ class FawgNode(StvtolNode):
 
     # ----------------------------------------------------------------- inputs
     def _on_odometry(self, message: Odometry) -> None:
-        decoded = odometry_position_velocity(message)
-        if decoded is None:
+        position = odometry_position(message)  # the wind depends on the position only
+        if position is None:
             self._faults.count(
                 "invalid_state",
                 f"{ODOM_TOPIC} at stamp {stamp_to_nanoseconds(message.header.stamp)} ns has "
                 "NaN/Inf or a non-unit quaternion; using the last valid position",
             )
         else:
-            self._position = decoded[0]
+            self._position = position
             self._have_state = True
         if self._lockstep:
             self._tick(stamp_to_nanoseconds(message.header.stamp), message.header.stamp)
@@ -217,7 +217,7 @@ class FawgNode(StvtolNode):
         self._ticks += 1
         if self._lockstep or self._have_state:
             wind = self._generator.wind_at(self._position)
-            message = wire.vector3_stamped(stamp, MAP_NED, wind)
+            message = wire.vector3_stamped(stamp, MAP_NED, wind.tolist())
             self._wind_publisher.publish(message)
             self._last_wind = message
         else:

@@ -3,6 +3,7 @@ counters published as diagnostics. Nodes only; the cores never import this modul
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Iterable
 from typing import Any
@@ -31,6 +32,31 @@ def declare_checked(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
         raise ParameterError(f"{node.get_name()}: invalid parameter: {error}") from error
 
 
+def _valid_odometry_fields(
+    message: Odometry,
+) -> tuple[list[float], list[float], list[float]] | None:
+    """(NED position [m], quaternion (x, y, z, w), body FRD velocity [m/s]) of a ground-truth
+    Odometry as floats, or ``None`` when any of them is NaN/Inf or ‖q‖ is more than 10⁻³ from
+    1 (checked on floats: numpy calls on these 3- and 4-vectors would cost more)."""
+    p = message.pose.pose.position
+    q = message.pose.pose.orientation
+    v = message.twist.twist.linear
+    position = [float(p.x), float(p.y), float(p.z)]
+    quaternion = [float(q.x), float(q.y), float(q.z), float(q.w)]
+    body_velocity = [float(v.x), float(v.y), float(v.z)]
+    if (not all(map(math.isfinite, position + quaternion + body_velocity))
+            or abs(math.hypot(*quaternion) - 1.0) > 1e-3):
+        return None
+    return position, quaternion, body_velocity
+
+
+def odometry_position(message: Odometry) -> NDArray[np.float64] | None:
+    """NED position [m] of a ground-truth Odometry, or ``None`` when the message is invalid
+    (the same check as :func:`odometry_position_velocity`; no rotation is computed)."""
+    fields = _valid_odometry_fields(message)
+    return None if fields is None else np.array(fields[0])
+
+
 def odometry_position_velocity(
     message: Odometry,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
@@ -40,16 +66,11 @@ def odometry_position_velocity(
     twist.linear is the body (FRD) velocity (REP-105, DESIGN.md §3); it is rotated into NED
     with the orientation quaternion (body FRD → NED).
     """
-    p = message.pose.pose.position
-    q = message.pose.pose.orientation
-    v = message.twist.twist.linear
-    position = np.array([p.x, p.y, p.z], dtype=float)
-    quaternion = np.array([q.x, q.y, q.z, q.w], dtype=float)
-    body_velocity = np.array([v.x, v.y, v.z], dtype=float)
-    values = np.concatenate([position, quaternion, body_velocity])
-    if not np.all(np.isfinite(values)) or abs(np.linalg.norm(quaternion) - 1.0) > 1e-3:
+    fields = _valid_odometry_fields(message)
+    if fields is None:
         return None
-    return position, Rotation.from_quat(quaternion).apply(body_velocity)
+    position, quaternion, body_velocity = fields
+    return np.array(position), Rotation.from_quat(quaternion).apply(np.array(body_velocity))
 
 
 class FaultCounters:
