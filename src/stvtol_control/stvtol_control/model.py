@@ -25,7 +25,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stvtol_dynamics import layout as L
-from stvtol_dynamics.longitudinal import longitudinal_accelerations
 from stvtol_dynamics.nominal import INPUT_STEPS, STATE_STEPS, NominalLongitudinalModel
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.trim import hover_trim
@@ -46,11 +45,6 @@ DIFFERENCED_COLUMNS = (L.LON_PITCH, L.LON_PITCH_RATE, L.LON_W)
 #: Channel indices inside x₁, x₂, a and d̂.
 PITCH, ALTITUDE = 0, 1
 
-#: Up to this many model rows (one node's tick evaluates 2–13) are evaluated one by one on
-#: Python floats, the scalar path of :mod:`stvtol_dynamics.xp` (≈ 13 µs a row against
-#: ≈ 150 µs for one vectorised call on a handful of rows); larger batches stay vectorised.
-ROW_BY_ROW_LIMIT = 16
-
 
 def full_state(x1: ArrayLike, x2: ArrayLike, horizontal: ArrayLike | None = None) -> Array:
     """(x, z, u, w, θ, q) from x₁ = (θ, z), x₂ = (q, w) and horizontal (x, u) (default 0)."""
@@ -67,6 +61,15 @@ def full_state(x1: ArrayLike, x2: ArrayLike, horizontal: ArrayLike | None = None
         state[..., L.LON_X] = h[..., 0]
         state[..., L.LON_U] = h[..., 1]
     return state
+
+
+def _float_rows(values: Array, shape: tuple[int, ...], count: int) -> list[list[float]]:
+    """``values`` (..., n) broadcast to ``shape`` as ``count`` lists of n floats."""
+    if values.ndim == 1:
+        return [values.tolist()] * count
+    if values.shape[:-1] != shape:
+        values = np.broadcast_to(values, shape + values.shape[-1:])
+    return values.reshape(count, values.shape[-1]).tolist()
 
 
 class ChannelModel:
@@ -86,32 +89,8 @@ class ChannelModel:
         self.hover_x1 = np.array([trim.pitch, 0.0])
 
     def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
-        """a = (q̇, ẇ), shape (..., 2): ``NominalLongitudinalModel.channel_accelerations``,
-        row by row on floats for small batches (``ROW_BY_ROW_LIMIT``; same equations, equal to
-        the vectorised path within rounding)."""
-        state = np.asarray(state, dtype=float)
-        inputs = np.asarray(inputs, dtype=float)
-        shape = np.broadcast_shapes(state.shape[:-1], inputs.shape[:-1])
-        if math.prod(shape) > ROW_BY_ROW_LIMIT:
-            return self.nominal.channel_accelerations(state, inputs)
-        states = np.broadcast_to(state, shape + (6,)).reshape(-1, 6).tolist()
-        rows = np.broadcast_to(inputs, shape + (2,)).reshape(-1, 2).tolist()
-        values = [self._row_accelerations(x, u) for x, u in zip(states, rows, strict=True)]
-        return np.array(values, dtype=float).reshape(shape + (2,))
-
-    def _row_accelerations(self, state: list[float], inputs: list[float]) -> tuple[float, float]:
-        """(q̇, ẇ) of one row: the nominal model's input mapping (δ clipped to ±δ_max,
-        T = clip(σ_T, 0, 1)·T_max on both units, still air; NaN passes through)."""
-        p = self.params
-        limit = p.servo_max_deflection
-        deflection, throttle = inputs
-        deflection = limit if deflection > limit else -limit if deflection < -limit else deflection
-        throttle = 1.0 if throttle > 1.0 else 0.0 if throttle < 0.0 else throttle
-        thrust = throttle * p.max_thrust_per_unit
-        _, w_dot, q_dot = longitudinal_accelerations(
-            state[L.LON_U], state[L.LON_W], state[L.LON_PITCH], state[L.LON_PITCH_RATE],
-            thrust, thrust, deflection, deflection, 0.0, 0.0, p)
-        return q_dot, w_dot
+        """a = (q̇, ẇ), shape (..., 2)."""
+        return self.nominal.channel_accelerations(state, inputs)
 
     def split(self, state: ArrayLike, inputs: ArrayLike) -> tuple[Array, Array]:
         """(f(x), b(x, u)) of the observers' split: f = a(x, u₀), b = a(x, u) − a(x, u₀).
@@ -182,3 +161,28 @@ class ChannelModel:
         """(J₁, J₂) at the still-air hover trim: the operating point of the gain design."""
         state = full_state(self.hover_x1, np.zeros(2))
         return self.nominal.state_jacobians(state, self.reference_input)
+
+
+class OneRunChannelModel(ChannelModel):
+    """The channel model of one run (an observer or controller node): the same a(x, u), each
+    row of a call evaluated on Python floats — the scalar path of :mod:`stvtol_dynamics.xp`.
+
+    One node tick asks for 2–7 rows at a time (13 in all for the SCFO, 5 for the ESMC); one row
+    costs ≈ 13 µs on floats, one vectorised call on a handful of rows ≈ 150 µs. The results
+    equal :class:`ChannelModel`'s to rounding (``math`` and numpy transcendentals may differ in
+    the last bit; tested to 1e-12). Batches keep :class:`ChannelModel`: its vectorised
+    operations are the same for every row whatever the batch size, which the campaign's
+    batch-row-equals-single-run check relies on.
+    """
+
+    def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
+        """a = (q̇, ẇ), shape (..., 2), row by row on floats."""
+        state = np.asarray(state, dtype=float)
+        inputs = np.asarray(inputs, dtype=float)
+        shape = np.broadcast_shapes(state.shape[:-1], inputs.shape[:-1])
+        count = math.prod(shape)
+        row_accelerations = self.nominal.row_accelerations
+        values = [row_accelerations(x, u)[:0:-1] for x, u in  # (q̇, ẇ) of (u̇, ẇ, q̇)
+                  zip(_float_rows(state, shape, count), _float_rows(inputs, shape, count),
+                      strict=True)]
+        return np.array(values, dtype=float).reshape(shape + (2,))
