@@ -26,6 +26,7 @@ import argparse
 import importlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -100,23 +101,27 @@ def main() -> int:
     environment = dict(os.environ, ROS_DOMAIN_ID=str(reservation.domain_id))
     os.environ["ROS_DOMAIN_ID"] = environment["ROS_DOMAIN_ID"]
     run_dir = Path(tempfile.mkdtemp(prefix="stvtol-bench-replay-"))
-    record(args.scenario, args.seconds, run_dir)
-    print(f"{args.scenario}, {args.seconds:g} s recorded ({args.seconds * 200:.0f} ticks at "
-          "200 Hz); node Python per tick, replayed into the callbacks (no DDS delivery):")
-    total = 0.0
-    for name in REPLAYED:
-        best = None
-        for _ in range(args.repeats):
-            output = subprocess.run([sys.executable, __file__, "--replay", name, str(run_dir)],
-                                    env=environment, capture_output=True, text=True, check=True)
-            figures = json.loads(output.stdout.strip().splitlines()[-1])
-            if best is None or figures["cpu_us_per_tick"] < best["cpu_us_per_tick"]:
-                best = figures
-        total += best["cpu_us_per_tick"]
-        print(f"  {name:15s} {best['messages_per_tick']:4.1f} messages/tick  "
-              f"{best['cpu_us_per_tick']:7.0f} µs CPU per tick")
-    print(f"  {'sum':15s} {'':18s} {total:7.0f} µs CPU per tick")
-    reservation.release()
+    try:
+        record(args.scenario, args.seconds, run_dir)
+        print(f"{args.scenario}, {args.seconds:g} s recorded ({args.seconds * 200:.0f} ticks at "
+              "200 Hz); node Python per tick, replayed into the callbacks (no DDS delivery):")
+        total = 0.0
+        for name in REPLAYED:
+            best = None
+            for _ in range(args.repeats):
+                output = subprocess.run(
+                    [sys.executable, __file__, "--replay", name, str(run_dir)], env=environment,
+                    capture_output=True, text=True, check=True)
+                figures = json.loads(output.stdout.strip().splitlines()[-1])
+                if best is None or figures["cpu_us_per_tick"] < best["cpu_us_per_tick"]:
+                    best = figures
+            total += best["cpu_us_per_tick"]
+            print(f"  {name:15s} {best['messages_per_tick']:4.1f} messages/tick  "
+                  f"{best['cpu_us_per_tick']:7.0f} µs CPU per tick")
+        print(f"  {'sum':15s} {'':18s} {total:7.0f} µs CPU per tick")
+    finally:
+        reservation.release()
+        shutil.rmtree(run_dir, ignore_errors=True)
     return 0
 
 

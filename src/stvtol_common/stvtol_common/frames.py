@@ -36,7 +36,9 @@ def quaternion_to_pitch(quaternion_xyzw: ArrayLike) -> NDArray[np.float64]:
     ValueError, as ``Rotation.from_quat`` does, for a zero or NaN quaternion.
     """
     q = np.asarray(quaternion_xyzw, dtype=float)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    if not np.all(x * x + y * y + z * z + w * w > 0.0):
+    scale = np.max(np.abs(q), axis=-1, keepdims=True)
+    if not np.all(scale > 0.0):
         raise ValueError(f"quaternion {q.tolist()} has zero or NaN norm")
+    q = q / scale  # largest component ±1: the squares below cannot overflow or underflow
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.arctan2(2.0 * (w * y - x * z), w * w + x * x - y * y - z * z)

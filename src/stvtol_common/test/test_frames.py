@@ -17,6 +17,10 @@ def test_pitch_of_any_quaternion_is_the_nose_axis_angle_scipy_gives() -> None:
     np.testing.assert_allclose(quaternion_to_pitch(quaternions), expected, rtol=0, atol=1e-12)
     single = [float(v) for v in quaternions[7]]
     assert quaternion_to_pitch(single) == pytest.approx(expected[7], abs=1e-12)
+    # Far from unit length either way: the squares must not overflow or underflow.
+    for scale in (1e160, 1e-160):
+        np.testing.assert_allclose(quaternion_to_pitch(quaternions[:20] * scale), expected[:20],
+                                   rtol=0, atol=1e-12)
 
 
 def test_pitch_round_trip_over_the_whole_circle() -> None:

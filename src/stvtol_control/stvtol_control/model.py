@@ -34,12 +34,10 @@ Array = NDArray[np.float64]
 #: Distance [rad, throttle] kept from the actuator limits when B is evaluated.
 INTERIOR_MARGIN = 1e-5
 
-#: State columns of J₁ (θ, z) and J₂ (q, w).
-JACOBIAN_COLUMNS = (L.LON_PITCH, L.LON_Z, L.LON_PITCH_RATE, L.LON_W)
-
-#: The columns :meth:`ChannelModel.f_and_jacobians` differences: the nominal model has no
-#: altitude term (constant air density, no ground effect), so ∂f/∂z ≡ 0 — its central
-#: difference would be exactly 0 — and those two rows are not evaluated (tested).
+#: The state columns :meth:`ChannelModel.f_and_jacobians` differences for J₁ = ∂f/∂(θ, z) and
+#: J₂ = ∂f/∂(q, w): the nominal model has no altitude term (constant air density, no ground
+#: effect), so ∂f/∂z ≡ 0 — its central difference would be exactly 0 — and those two rows are
+#: not evaluated (tested).
 DIFFERENCED_COLUMNS = (L.LON_PITCH, L.LON_PITCH_RATE, L.LON_W)
 
 #: Channel indices inside x₁, x₂, a and d̂.

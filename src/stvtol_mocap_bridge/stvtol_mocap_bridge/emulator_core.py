@@ -30,6 +30,7 @@ product (``mocap_frames.quaternion_product``); Exp is scipy's ``Rotation.from_ro
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -158,12 +159,15 @@ class MocapEmulator:
         batch = self.batch_size
         position = _components(position_ned, batch, 3)
         quaternion = _components(quaternion_frd_ned, batch, 4)
+        # scipy's Rotation.from_quat, which the array path used, refuses a zero, NaN or Inf
+        # quaternion: so does this one (every component finite, not all zero).
         if batch == 1:
-            zero_quaternion = not any(quaternion)
+            valid = all(map(math.isfinite, quaternion)) and any(quaternion)
         else:
-            zero_quaternion = bool(np.any(np.all(np.stack(quaternion) == 0.0, axis=0)))
-        if zero_quaternion:
-            raise ValueError("Found zero norm quaternions in the true attitude")
+            stacked = np.stack(quaternion)
+            valid = bool(np.all(np.isfinite(stacked)) and np.all(np.any(stacked != 0.0, axis=0)))
+        if not valid:
+            raise ValueError("Found zero, NaN or Inf norm quaternions in the true attitude")
         draws = [(g.standard_normal(9), g.random(2)) for g in self.generators]
         if batch == 1:
             normals: list[Component] = draws[0][0].tolist()

@@ -118,3 +118,16 @@ def test_flat_dropout_windows():
 def test_invalid_settings_name_the_key(key, value):
     with pytest.raises(ValueError, match=key):
         EmulatorConfig(**{key: value})
+
+
+@pytest.mark.parametrize("bad", [0.0, np.nan, np.inf])
+@pytest.mark.parametrize("seeds", [0, [0, 1]])
+def test_a_zero_nan_or_inf_true_attitude_is_refused(bad, seeds):
+    """As scipy's Rotation.from_quat refused it on the array path: a clear ValueError, not NaN
+    samples."""
+    quaternion = np.array([0.0, 0.0, 0.0, 0.0]) if bad == 0.0 else np.array([bad, 0.0, 0.0, 1.0])
+    if seeds != 0:
+        quaternion = np.stack([HOVER, quaternion])
+    emulator = MocapEmulator(EmulatorConfig(), seeds)
+    with pytest.raises(ValueError, match="quaternion"):
+        emulator.step(0, 0, POSITION, quaternion)

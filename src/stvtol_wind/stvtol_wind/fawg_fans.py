@@ -22,7 +22,8 @@ class FanSpinUp:
         self.time_constant = non_negative("spin_up_time_constant", time_constant)
         self.speeds = np.zeros(shape)
         #: (Δt, exp(−Δt/τ)) of the last step: the node steps by the same Δt every tick.
-        self._decay: tuple[float, float] | None = None
+        #: exp(−Δt/τ) for the last (Δt, τ): recomputed when either changes.
+        self._decay: tuple[tuple[float, float], float] | None = None
 
     def step(self, commanded_speeds: ArrayLike, dt: float) -> NDArray[np.float64]:
         """Advance by Δt [s] ≥ 0 towards ``commanded_speeds`` [m/s]; return the speeds."""
@@ -33,7 +34,8 @@ class FanSpinUp:
         if self.time_constant == 0.0:
             self.speeds = target.copy()
         else:
-            if self._decay is None or self._decay[0] != dt:
-                self._decay = (dt, np.exp(-dt / self.time_constant))
+            key = (dt, self.time_constant)
+            if self._decay is None or self._decay[0] != key:
+                self._decay = (key, np.exp(-dt / self.time_constant))
             self.speeds = target + (self.speeds - target) * self._decay[1]
         return self.speeds
