@@ -84,6 +84,12 @@ class StvtolNode(Node):
                                    "graph runner; empty: the graph's own count).",
                                    read_only=True))
 
+    def undecodable_status(self) -> dict[str, str]:
+        """Diagnostics entries for the dropped undecodable samples: ``undecodable <topic>`` →
+        count, for the topics that had any (what each node adds to its status array)."""
+        return {f"undecodable {topic}": str(count)
+                for topic, count in sorted(self.undecodable_messages.items())}
+
     @property
     def run_finished(self) -> RunFinished | None:
         """How the node's run ended, once a callback has raised RunFinished; None while

@@ -392,7 +392,7 @@ class ControllerNode(StvtolNode):
             status.level = DiagnosticStatus.STALE if "odometry" in reason else \
                 DiagnosticStatus.WARN
             status.message = f"safe output: {reason}"
-        values = {"law": self.core.law, **self.counters}
+        values = {"law": self.core.law, **self.counters, **self.undecodable_status()}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         self.status_pub.publish(DiagnosticArray(header=Header(stamp=stamp, frame_id=MAP_NED),
                                                 status=[status]))

@@ -263,7 +263,7 @@ class ObserverNode(StvtolNode):
         else:
             status.level, status.message = DiagnosticStatus.OK, "ok"
         values = {"kind": self.observer.kind, "odom_age_s": "none" if age is None else
-                  f"{age:.4f}", **self.counters}
+                  f"{age:.4f}", **self.counters, **self.undecodable_status()}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         self.status_pub.publish(DiagnosticArray(header=Header(stamp=stamp, frame_id=MAP_NED),
                                                 status=[status]))

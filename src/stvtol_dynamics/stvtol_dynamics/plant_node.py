@@ -485,7 +485,8 @@ class PlantNode(StvtolNode):
     def _status_message(self, stamp: object, error: str | None = None) -> DiagnosticArray:
         status = DiagnosticStatus(name="stvtol/plant", hardware_id="simulated st-vtol")
         bad = any(self.counters[k] for k in ("commands_rejected", "wind_rejected",
-                                             "inputs_late_or_duplicate"))
+                                             "inputs_late_or_duplicate")
+                  ) or bool(self.undecodable_messages)
         if error is not None:
             status.level, status.message = DiagnosticStatus.ERROR, error
         elif self.failsafe_active:
@@ -494,7 +495,8 @@ class PlantNode(StvtolNode):
             status.level, status.message = DiagnosticStatus.WARN, "bad inputs seen"
         else:
             status.level, status.message = DiagnosticStatus.OK, "ok"
-        values = {"tick": self.mailbox.current_tick, **self.counters}
+        values = {"tick": self.mailbox.current_tick, **self.counters,
+                  **self.undecodable_status()}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         return DiagnosticArray(header=Header(stamp=stamp, frame_id=MAP_NED), status=[status])
 

@@ -297,6 +297,7 @@ class MocapBridgeNode(StvtolNode):
             "recoveries": str(health.recoveries),
         }
         values.update({key: str(value) for key, value in counters.as_dict().items()})
+        values.update(self.undecodable_status())
         status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
         return status
 

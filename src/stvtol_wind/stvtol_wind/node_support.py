@@ -16,6 +16,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from scipy.spatial.transform import Rotation
 
+from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, declare
 
 #: Period of throttled warnings [s].
@@ -76,7 +77,7 @@ def odometry_position_velocity(
 class FaultCounters:
     """Named fault counters reported as a ``DiagnosticArray`` (level WARN once any is > 0)."""
 
-    def __init__(self, node: Node, names: Iterable[str]) -> None:
+    def __init__(self, node: StvtolNode, names: Iterable[str]) -> None:
         self._node = node
         self.counts: Counter[str] = Counter({name: 0 for name in names})
 
@@ -89,15 +90,19 @@ class FaultCounters:
         )
 
     def status(self, extra: dict[str, str] | None = None) -> DiagnosticArray:
-        """The counters (and ``extra`` key/values) as one DiagnosticStatus."""
-        faulty = any(self.counts.values())
+        """The counters, ``extra`` key/values and the node's undecodable samples (a
+        :class:`~stvtol_common.node.StvtolNode`'s ``undecodable <topic>`` entries) as one
+        DiagnosticStatus."""
+        undecodable = self._node.undecodable_status()
+        faulty = any(self.counts.values()) or bool(undecodable)
         status = DiagnosticStatus(
             level=DiagnosticStatus.WARN if faulty else DiagnosticStatus.OK,
             name=self._node.get_fully_qualified_name(),
             message="input faults seen" if faulty else "ok",
             hardware_id="simulation",
             values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())]
-            + [KeyValue(key=k, value=v) for k, v in sorted((extra or {}).items())],
+            + [KeyValue(key=k, value=v) for k, v in sorted({**(extra or {}),
+                                                            **undecodable}.items())],
         )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._node.get_clock().now().to_msg()

@@ -219,3 +219,33 @@ def test_dryden_real_time_mode_publishes_on_its_timer(ros_context):
     stamps = [stamp_to_nanoseconds(m.header.stamp) for m in plant.answers]
     assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
     finish(node, plant)
+
+
+def test_an_undecodable_state_sample_is_dropped_and_shown_in_the_status(ros_context):
+    """A truncated ground-truth sample gets no answer, is counted per topic and appears in the
+    node's diagnostics array (with WARN); the next ticks are answered as usual."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rclpy.serialization import serialize_message
+
+    node, plant, executor = run_node(
+        ros_context, DrydenNode, [Parameter("status_period_ticks", value=2)],
+        "/wind/dryden/velocity", Vector3Stamped, ticks=2)
+    statuses = []
+    plant.node.create_subscription(DiagnosticArray, "/wind/dryden/status", statuses.append, 10)
+    plant.spin_until(executor, lambda: plant.node.count_publishers("/wind/dryden/status") >= 1)
+    data = serialize_message(odometry(2, (0.0, 0.0, -2.0), (0.0, 0.0, 0.0)))
+    plant.odom.publish(data[: len(data) // 3])  # truncated CDR, sent as it is
+    plant.run(executor, 4, first=2)
+    key = "undecodable /stvtol/ground_truth/odom"
+
+    def reported():
+        return [s for array in statuses for s in array.status
+                if any(v.key == key for v in s.values)]
+
+    plant.spin_until(executor, lambda: bool(reported()))
+    assert node.undecodable_messages == {"/stvtol/ground_truth/odom": 1}
+    status = reported()[-1]
+    assert {v.key: v.value for v in status.values}[key] == "1"
+    assert status.level == DiagnosticStatus.WARN
+    assert len(plant.answers) == 6
+    finish(node, plant)
