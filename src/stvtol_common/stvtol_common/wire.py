@@ -127,14 +127,20 @@ def _floats(values: ArrayLike | None, size: int) -> np.ndarray:
     return np.asarray(values, dtype=np.float64).reshape(size)
 
 
+def _components(values: ArrayLike) -> Any:
+    """``values`` as Python floats: an array through one ``tolist()`` (a ``float()`` per
+    numpy element costs more), a sequence element by element."""
+    return values.tolist() if isinstance(values, np.ndarray) else (float(v) for v in values)
+
+
 def _vector3(values: ArrayLike) -> Any:
-    x, y, z = (float(v) for v in values)
+    x, y, z = _components(values)
     return _VECTOR3(x, y, z)
 
 
 def _pose(position: ArrayLike, quaternion: ArrayLike) -> Any:
-    x, y, z = (float(v) for v in position)
-    qx, qy, qz, qw = (float(v) for v in quaternion)
+    x, y, z = _components(position)
+    qx, qy, qz, qw = _components(quaternion)
     return _POSE(_POINT(x, y, z), _QUATERNION(qx, qy, qz, qw))
 
 

@@ -464,16 +464,13 @@ class PlantNode(StvtolNode):
     def _odom_message(self, stamp: object, truth: GroundTruth) -> object:
         """Ground truth as nav_msgs/Odometry: NED position, FRD→NED quaternion, FRD body
         velocity [m/s] and rates [rad/s] (DESIGN.md §3)."""
-        # Lists of floats: the builder converts element by element, cheaper than from arrays.
-        return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, truth.position.tolist(),
-                             truth.quaternion.tolist(), truth.velocity_body.tolist(),
-                             truth.body_rates.tolist())
+        return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, truth.position, truth.quaternion,
+                             truth.velocity_body, truth.body_rates)
 
     def _imu_message(self, stamp: object, gyro: np.ndarray, accel: np.ndarray) -> object:
         """sensor_msgs/Imu: gyro [rad/s], specific force [m/s²], diagonal noise covariances,
         no orientation estimate (REP-145)."""
-        return wire.imu(stamp, BASE_LINK_FRD, gyro.tolist(), accel.tolist(),
-                        *self.imu_covariances)
+        return wire.imu(stamp, BASE_LINK_FRD, gyro, accel, *self.imu_covariances)
 
     def _disturbance_message(self, stamp: object, disturbance: np.ndarray) -> object:
         """The true lumped disturbance as AccelStamped: linear.x = d_u, linear.z = d_w

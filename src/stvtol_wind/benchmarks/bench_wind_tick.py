@@ -19,6 +19,7 @@ import rclpy
 from rclpy.parameter import Parameter
 
 from stvtol_common import wire
+from stvtol_common.timing import nanoseconds_to_stamp
 from stvtol_wind.dryden_node import DrydenNode
 from stvtol_wind.fawg_node import FawgNode
 
@@ -34,7 +35,7 @@ def per_tick_us(node: object, ticks: int) -> list[float]:
             publisher.publish = lambda message: None
     messages = []
     for k in range(ticks):
-        stamp = wire.header(_stamp(k * PERIOD_NS), "").stamp
+        stamp = wire.header(nanoseconds_to_stamp(k * PERIOD_NS), "").stamp
         half = 0.5 * (1.5 + 0.01 * math.sin(0.01 * k))
         messages.append(wire.odometry(
             stamp, "map_ned", "base_link_frd",
@@ -48,12 +49,6 @@ def per_tick_us(node: object, ticks: int) -> list[float]:
         if k % BLOCK == BLOCK - 1:
             blocks.append((time.thread_time() - started) / BLOCK * 1e6)
     return blocks
-
-
-def _stamp(nanoseconds: int) -> object:
-    from builtin_interfaces.msg import Time
-
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
 def main() -> None:

@@ -217,7 +217,7 @@ class FawgNode(StvtolNode):
         self._ticks += 1
         if self._lockstep or self._have_state:
             wind = self._generator.wind_at(self._position)
-            message = wire.vector3_stamped(stamp, MAP_NED, wind.tolist())
+            message = wire.vector3_stamped(stamp, MAP_NED, wind)
             self._wind_publisher.publish(message)
             self._last_wind = message
         else:
