@@ -1,0 +1,52 @@
+"""Odometry → controller measurement (DESIGN.md §3): the values, and each bad field named."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from nav_msgs.msg import Odometry
+from scipy.spatial.transform import Rotation
+
+from stvtol_control.messages import measurement_from_odometry
+
+PITCH_1_4 = (0.0, math.sin(0.7), 0.0, math.cos(0.7))  # θ = 1.4 rad
+
+
+def _odometry(quaternion=PITCH_1_4) -> Odometry:
+    message = Odometry(child_frame_id="base_link_frd")
+    p, o = message.pose.pose.position, message.pose.pose.orientation
+    p.x, p.y, p.z = 0.5, -0.25, -1.0
+    o.x, o.y, o.z, o.w = quaternion
+    v, w = message.twist.twist.linear, message.twist.twist.angular
+    v.x, v.y, v.z = 1.0, 0.1, -0.3
+    w.x, w.y, w.z = 0.01, 0.2, -0.02
+    return message
+
+
+def test_body_velocity_goes_to_ned_and_pitch_comes_from_the_quaternion():
+    m = measurement_from_odometry(_odometry(), 5)
+    assert m.stamp_ns == 5
+    np.testing.assert_allclose(m.velocity_ned, Rotation.from_quat(m.quaternion).apply(
+        [1.0, 0.1, -0.3]), rtol=0, atol=1e-15)
+    assert m.pitch == pytest.approx(1.4, abs=1e-12)
+    np.testing.assert_array_equal(m.position, [0.5, -0.25, -1.0])
+    np.testing.assert_array_equal(m.body_rates, [0.01, 0.2, -0.02])
+
+
+@pytest.mark.parametrize("field, attribute", [
+    ("pose.position", lambda m: m.pose.pose.position), ("pose.orientation",
+                                                        lambda m: m.pose.pose.orientation),
+    ("twist.linear", lambda m: m.twist.twist.linear),
+    ("twist.angular", lambda m: m.twist.twist.angular)])
+def test_a_non_finite_value_is_refused_naming_its_field(field, attribute):
+    message = _odometry()
+    attribute(message).x = math.nan
+    with pytest.raises(ValueError, match=f"odometry {field} is not finite"):
+        measurement_from_odometry(message, 0)
+
+
+def test_a_quaternion_far_from_unit_is_refused():
+    with pytest.raises(ValueError, match="not a unit quaternion"):
+        measurement_from_odometry(_odometry((0.0, 0.0, 0.0, 1.2)), 0)
