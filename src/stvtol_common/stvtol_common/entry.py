@@ -4,13 +4,14 @@ Keeps DDS on loopback unless the caller says otherwise, lets rclpy parse ``--ros
 the node on the executor named by ``STVTOL_EXECUTOR`` (``single``, the default, or ``events``;
 an environment variable because ``ros2 run`` has no executor option) and turns the outcome
 into an exit status: 0 when the node
-finished its run, 1 with the reason on stderr when it failed (bad parameters included), 130 on
-Ctrl-C.
+finished its run, 1 with ``error: <node>: <reason>`` on stderr when it failed (bad parameters,
+a malformed or missing ``--params-file`` included; no traceback), 130 on Ctrl-C.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 
@@ -22,6 +23,9 @@ EXIT_INTERRUPTED = 130
 EXECUTOR_ENV = "STVTOL_EXECUTOR"
 #: Longest wait [s] of one spin_once before the loop checks shutdown and the end of the run.
 SPIN_TIMEOUT_S = 0.1
+#: rcl appends the C source location of every error ("…, at /project/src/parse.c:782"); a user
+#: needs the parser's message and the file, not where in rcl it was raised.
+_RCL_SOURCE_LOCATION = re.compile(r",? at /\S+\.c:\d+")
 
 
 class RunFinished(Exception):  # noqa: N818 - a control-flow signal, not an error
@@ -33,6 +37,11 @@ class RunFinished(Exception):  # noqa: N818 - a control-flow signal, not an erro
         self.status = status
 
 
+def _named(name: str, reason: str) -> str:
+    """``reason`` prefixed with ``name: `` unless it names the node already (ParameterError)."""
+    return reason if reason.startswith(f"{name}:") else f"{name}: {reason}"
+
+
 def run_node(
     make_node: Callable[[], object],
     argv: Sequence[str] | None = None,
@@ -40,19 +49,32 @@ def run_node(
 ) -> int:
     """Initialise rclpy with ``argv``, build the node, spin it, and return the exit status.
 
-    ``make_node`` is called after ``rclpy.init`` and may raise ``ValueError`` (bad parameters):
-    the message is printed as ``error: …`` and the status is 1. A callback that raises
-    :class:`RunFinished` (stored by :class:`stvtol_common.node.StvtolNode`) ends the spin with
-    that status; SIGINT/SIGTERM end it with 130.
+    ``make_node`` is called after ``rclpy.init`` and may raise ``ValueError`` (bad parameters)
+    or an rclpy ``ParameterException`` (a params-file value of the wrong type): the message is
+    printed as ``error: <node>: …`` and the status is 1, ``<node>`` being the executable's name.
+    ``rclpy.init`` itself refuses arguments it cannot parse — a params file that is not valid
+    YAML, or is missing — with an ``RCLError``; that is reported the same way. A callback that
+    raises :class:`RunFinished` (stored by :class:`stvtol_common.node.StvtolNode`) ends the spin
+    with that status; SIGINT/SIGTERM end it with 130.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.impl.implementation_singleton import rclpy_implementation
 
     from stvtol_common.node import first_run_finished
 
     args = list(sys.argv if argv is None else argv)
-    rclpy.init(args=args)
+    name = os.path.basename(args[0]) if args else "node"
+    try:
+        rclpy.init(args=args)
+    except rclpy_implementation.RCLError as error:
+        # The --ros-args did not parse (e.g. a malformed --params-file): the rcl context was
+        # never created, so there is nothing to shut down.
+        reason = _RCL_SOURCE_LOCATION.sub("", str(error))
+        print(f"error: {name}: cannot start: {reason}", file=sys.stderr, flush=True)
+        return EXIT_FAILURE
     node = None
     status = EXIT_OK
     try:
@@ -69,9 +91,8 @@ def run_node(
         executor.add_node(node)
         # The executor dispatches events until the node's run has finished (StvtolNode's
         # finished_future) or SPIN_TIMEOUT_S has passed, when Python regains control to see
-        # SIGINT/SIGTERM (rclpy shuts the context down). One Python call per event (spin_once)
-        # cost ≈ 15 % more CPU in the relay graph of bench_plumbing and ≈ 5 % in the real
-        # process graph (session 4, interleaved runs, EventsExecutor).
+        # SIGINT/SIGTERM (rclpy shuts the context down). One Python call per timeout, not one
+        # per event (spin_once), which costs measurably more CPU per tick (docs/performance.md).
         finished_future = getattr(node, "finished_future", None)
         while rclpy.ok():
             if finished_future is None:
@@ -85,11 +106,12 @@ def run_node(
     except RunFinished as finished:
         status = finished.status
         stream = sys.stdout if status == EXIT_OK else sys.stderr
-        print(("" if status == EXIT_OK else "error: ") + finished.reason, file=stream, flush=True)
+        print(finished.reason if status == EXIT_OK else f"error: {_named(name, finished.reason)}",
+              file=stream, flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         status = EXIT_INTERRUPTED
-    except ValueError as error:
-        print(f"error: {error}", file=sys.stderr, flush=True)
+    except (ValueError, ParameterException) as error:
+        print(f"error: {_named(name, str(error))}", file=sys.stderr, flush=True)
         status = EXIT_FAILURE
     finally:
         if node is not None:

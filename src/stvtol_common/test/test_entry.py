@@ -18,4 +18,5 @@ def test_unknown_executor_is_refused_with_the_reason(ros_domain):
     result = subprocess.run([str(setpoint), "--ros-args", "-p", "lockstep:=false"],
                             env=environment, capture_output=True, text=True, timeout=60)
     assert result.returncode == 1
-    assert "error: STVTOL_EXECUTOR='multi': expected 'single' or 'events'" in result.stderr
+    assert ("error: setpoint: STVTOL_EXECUTOR='multi': expected 'single' or 'events'"
+            in result.stderr)
