@@ -233,8 +233,8 @@ def _write_markdown(report: Report, out: Path, pictures: Sequence[Path], t_start
     lines = ["# stvtol run report", ""]
     lines.append(f"Runs: {len(report.runs)}; metrics from t ≥ {t_start_s:g} s; sliding window "
                  f"{window_s:g} s; cells are mean ± sample std over the runs of a label "
-                 f"(seeds); reductions are 100·(baseline − run)/baseline against "
-                 f"**{report.baseline}**.")
+                 f"(seeds); changes are 100·(run − baseline)/baseline against "
+                 f"**{report.baseline}**, negative = lower error = better.")
     lines += ["", "| bag | label | seed | duration [s] | reference source (θ) |",
               "|---|---|---|---|---|"]
     for run in report.runs:

@@ -3,7 +3,8 @@
 Runs with the same label are seeds of one configuration; each cell is mean ± sample std over
 them (n given). Table 2: observer estimation RMSE against ground truth (θ, q, Z, w, d_q, d_w)
 and the mean sliding-window RMSE of d̂_q, d̂_w. Table 3: tracking RMSE of X, u, θ, q, Z, w.
-Table 4: hover total error, RMSE and maximum deviation, with the reduction against the baseline.
+Table 4: hover total error, RMSE and maximum deviation. Markdown tables end with one row per
+label giving its change against the baseline in words ("+99.6 % (worse)", "−33.0 % (better)").
 Table 5 (6-DOF, issue 8): lateral tracking RMSE of φ, ψ, Y and the largest |Y − Y_r|.
 """
 
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stvtol_analysis.metrics import mean_spread, percent_reduction
+from stvtol_analysis.metrics import change_words, mean_spread, percent_reduction
 
 #: (metric key, column header, unit) per table.
 TABLE2 = (
@@ -108,7 +109,7 @@ def cell(group: GroupStats, key: str) -> str:
 
 def markdown_table(groups: Sequence[GroupStats], columns: Sequence[tuple[str, str, str]],
                    baseline: str | None = None) -> str:
-    """A Markdown table, one row per label (n = runs), plus reduction rows vs ``baseline``."""
+    """A Markdown table, one row per label (n = runs), plus change rows vs ``baseline``."""
     header = "| run | n | " + " | ".join(f"{name} [{unit}]" for _, name, unit in columns) + " |"
     lines = [header, "|" + "---|" * (len(columns) + 2)]
     for group in groups:
@@ -119,9 +120,8 @@ def markdown_table(groups: Sequence[GroupStats], columns: Sequence[tuple[str, st
         for group in groups:
             if group.label == baseline:
                 continue
-            values = [percent_reduction(base.mean[k], group.mean[k]) for k, _, _ in columns]
-            lines.append(f"| reduction {group.label} vs {baseline} [%] | | "
-                         + " | ".join(_fmt(v, 1) for v in values) + " |")
+            words = [change_words(base.mean[k], group.mean[k]) for k, _, _ in columns]
+            lines.append(f"| change {group.label} vs {baseline} | | " + " | ".join(words) + " |")
     return "\n".join(lines)
 
 

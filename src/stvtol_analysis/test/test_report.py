@@ -105,7 +105,8 @@ def test_seeds_are_grouped_with_spread_and_reductions(tmp_path, capsys):
         table3 = list(csv.DictReader(stream))
     assert float(table3[0]["track_theta_mean"]) == pytest.approx(0.03, abs=1e-7)
     markdown = (out / "report.md").read_text(encoding="utf8")
-    assert "0.6000 ± 0.1000" in markdown and "reduction SSMC vs PID [%]" in markdown
+    assert "0.6000 ± 0.1000" in markdown and "| change SSMC vs PID |" in markdown
+    assert "−41.7 % (better)" in markdown  # hover_total 0.6 → 0.35
     for name in ("fig5_states", "fig6_disturbances", "fig7_position", "fig8_pitch",
                  "fig9_altitude", "fig11_hover"):
         png = out / f"{name}.png"
