@@ -4,7 +4,7 @@
   <name>stvtol_analysis</name>
   <version>0.1.0</version>
   <description>Offline analysis of stvtol runs: reads rosbag2/MCAP bags with rosbags (no ROS
-    runtime), aligns streams by stamp, computes the DESIGN.md section 9 metrics and writes
+    runtime), aligns streams by stamp, computes the docs/design.md §9 metrics and writes
     Markdown/CSV tables and PNG figures.</description>
   <maintainer email="stvtol@example.com">stvtol team</maintainer>
   <license>Apache-2.0</license>

@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>Monte Carlo campaigns over the stvtol batch cores: scenario x controller x
     observer x parameter grid x seeds, vectorised shards on Dask distributed, resumable results,
-    DESIGN.md section 9 metrics per run, and a report with confidence intervals and paired
+    docs/design.md §9 metrics per run, and a report with confidence intervals and paired
     comparisons; optional replay of sampled runs through the ROS graph.</description>
   <maintainer email="stvtol@example.com">stvtol team</maintainer>
   <license>Apache-2.0</license>

@@ -1,8 +1,8 @@
 """Align streams by header stamp (integer ns) onto a target timeline.
 
-Lockstep streams share stamps exactly (DESIGN.md §4), so a sample-and-hold with ``max_age_ns=0``
-is an exact join; real-time streams use a small positive age; slow streams such as the setpoint
-are held without limit.
+Lockstep streams share stamps exactly (docs/design.md §4), so a sample-and-hold with
+``max_age_ns=0`` is an exact join; real-time streams use a small positive age; slow streams
+such as the setpoint are held without limit.
 """
 
 from __future__ import annotations

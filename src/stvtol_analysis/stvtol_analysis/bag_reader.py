@@ -1,6 +1,6 @@
 """Read the streams of one stvtol run from a rosbag2/MCAP bag with rosbags (no ROS runtime).
 
-Every message is reduced to its header stamp (integer ns; the sample time of DESIGN.md §3) and
+Every message is reduced to its header stamp (integer ns; the sample time of docs/design.md §3) and
 the numeric fields the metrics need, as numpy arrays. Problems — no such directory, no
 metadata.yaml, a truncated or corrupted MCAP file, a payload that does not decode, a topic of the
 wrong type, a bag without stvtol ground truth — raise :class:`AnalysisInputError` naming the file.

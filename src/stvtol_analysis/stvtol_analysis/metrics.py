@@ -1,4 +1,4 @@
-"""Metrics of DESIGN.md §9 on aligned signals (pure numpy/scipy, batch-free per run).
+"""Metrics of docs/design.md §9 on aligned signals (pure numpy/scipy, batch-free per run).
 
 * RMSE of an error series e_k over its finite samples: √(mean e_k²); angle errors are wrapped
   to (−π, π] first.

@@ -1,4 +1,4 @@
-"""Bags → metrics → Markdown report, CSV tables, PNG figures, printed summary (DESIGN.md §9).
+"""Bags → metrics → Markdown report, CSV tables, PNG figures, printed summary (docs/design.md §9).
 
 Run outcomes: every analysed bag says how its run ended (the plant's final status: completed,
 diverged, hit the wind wall); runs that ended early and were not analysed (an experiment leaves

@@ -1,4 +1,4 @@
-"""Turn a run's streams into aligned signals on the ground-truth timeline (DESIGN.md §3 fields).
+"""Turn a run's streams into aligned signals on the ground-truth timeline (docs/design.md §3).
 
 States (longitudinal): X = x_NED [m], u = ẋ [m/s], θ = pitch [rad] (0 = nose horizontal,
 hover π/2), q = pitch rate [rad/s], Z = z_NED [m], w = ż [m/s].

@@ -1,4 +1,4 @@
-"""Hover error against wind angle (crosswind experiments, issue 8; DESIGN.md §9 hover metrics).
+"""Hover error against wind angle (crosswind experiments, issue 8; docs/design.md §9 hover metrics).
 
 A run belongs to this view when its run info carries ``wind: {model: <name>, angle_deg: <β>}``
 (the bring-up's crosswind experiment writes it; β = azimuth the wind comes from, clockwise from

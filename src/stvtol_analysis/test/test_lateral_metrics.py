@@ -1,4 +1,4 @@
-"""Lateral (6-DOF) ground-truth metrics and hover error vs wind angle (issue 8, DESIGN.md §9).
+"""Lateral (6-DOF) ground-truth metrics and hover error vs wind angle (issue 8, docs/design.md §9).
 
 Synthetic bags with known roll φ, yaw ψ and y (attitude R_y(θ)·Exp(φ e_x) or R_y(θ)·Exp(ψ e_z),
 for which the roll/yaw split is exact), so every number has a closed form; tolerance 1e-9

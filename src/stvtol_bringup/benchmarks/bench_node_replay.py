@@ -3,7 +3,7 @@
 
 A planned lockstep run (``paper_fawg_hover`` by default, ``--seconds`` of sim time) is recorded
 once with the composed graph. Then each per-tick node (setpoint, fawg, mocap emulator, bridge,
-observer, controller; DESIGN.md §3, §4) is built in a fresh process, exactly as ``ros2 run``
+observer, controller; docs/design.md §3, §4) is built in a fresh process, exactly as ``ros2 run``
 builds it from that run's parameter file, and every recorded message on a topic it subscribes
 to is handed to its subscription callback directly, in the recorder's receive order: the raw
 CDR bytes for the types the nodes decode themselves (:mod:`stvtol_common.wire`), rclpy messages

@@ -5,11 +5,11 @@ Each node of a planned lockstep run (``paper_fawg_hover`` by default) is replace
 process: a plain rclpy node on the EventsExecutor with exactly the real node's subscriptions
 (:func:`stvtol_bringup.graph.expected_subscriptions`, the same reliable lockstep QoS) that, once
 it holds tick k on each of its trigger topics, publishes its per-tick outputs as pre-serialized
-CDR of the real message types (DESIGN.md §3, §4). No decoding, no numerics, no message building:
-what is left is DDS, the executor and one Python callback per delivery — the floor under the
-real graph's per-tick cost. The real graph then runs the same plan twice (``--seconds`` and twice
-that, one process per node, EventsExecutor); the difference of the two gives its per-tick CPU
-and wall time without start-up and shutdown.
+CDR of the real message types (docs/design.md §3, §4). No decoding, no numerics, no message
+building: what is left is DDS, the executor and one Python callback per delivery — the floor
+under the real graph's per-tick cost. The real graph then runs the same plan twice
+(``--seconds`` and twice that, one process per node, EventsExecutor); the difference of the two
+gives its per-tick CPU and wall time without start-up and shutdown.
 
 Prints per-tick CPU [ms] (all processes) and the real-time factor of both, and the messaging
 floor's share of the real graph's cost. The machine's own speed moves (README, *Speed*): the
@@ -37,7 +37,7 @@ from stvtol_bringup.ros_types import import_message_type
 from stvtol_common.domain import reserve_domain_id
 from stvtol_common.wire import TYPESTORE, encode
 
-#: Per-tick outputs of every node in lockstep (DESIGN.md §3; the 10 Hz fan command and the
+#: Per-tick outputs of every node in lockstep (docs/design.md §3; the 10 Hz fan command and the
 #: status arrays are left out: they are not per tick). The dryden node's depend on its mode
 #: (:func:`_outputs`).
 OUTPUTS: dict[str, tuple[str, ...]] = {

@@ -1,1 +1,1 @@
-"""Bring-up of the stvtol graph: bag recorder, bag player and bag tools (DESIGN.md §9)."""
+"""Bring-up of the stvtol graph: bag recorder, bag player and bag tools (docs/design.md §9)."""

@@ -1,4 +1,4 @@
-"""rosbag2 directory writer with MCAP storage, fed with raw CDR payloads (DESIGN.md §9).
+"""rosbag2 directory writer with MCAP storage, fed with raw CDR payloads (docs/design.md §9).
 
 Layout (what ``ros2 bag record -s mcap`` produces, rosbag2 format version 9)::
 

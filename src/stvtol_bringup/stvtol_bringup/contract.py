@@ -1,4 +1,4 @@
-"""Topic contract facts the recorder and player need (DESIGN.md §3), as plain data.
+"""Topic contract facts the recorder and player need (docs/design.md §3), as plain data.
 
 The recorder subscribes to contract topics as soon as it starts (their types are known here), so
 the first tick of a lockstep run is never missed; any other topic is discovered from the graph.
@@ -10,7 +10,7 @@ from collections.abc import Iterable
 
 RUN_INFO_TOPIC = "/stvtol/run/info"
 
-#: topic → ROS 2 type name of every fixed-name topic of DESIGN.md §3 (plus the controller
+#: topic → ROS 2 type name of every fixed-name topic of docs/design.md §3 (plus the controller
 #: reference extension agreed for the analysis).
 CONTRACT_TYPES: dict[str, str] = {
     "/clock": "rosgraph_msgs/msg/Clock",

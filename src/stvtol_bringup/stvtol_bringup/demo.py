@@ -8,7 +8,7 @@ about 1.4× slower; see the README's benchmark figures), two graphs at a time (`
 each in a ROS domain of its own: the 2 cores have room beside one graph's serial tick chain,
 and lockstep bags do not depend on the load); records a bag per run under
 ``bags/``, writes the reports (Markdown, CSV tables, PNG figures) under ``bags/<experiment>/
-report/`` and prints the headline comparison next to the paper's numbers (DESIGN.md §10).
+report/`` and prints the headline comparison next to the paper's numbers (docs/design.md §10).
 """
 
 from __future__ import annotations

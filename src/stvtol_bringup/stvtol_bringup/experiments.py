@@ -1,4 +1,4 @@
-"""The built-in experiments (DESIGN.md §10): scenario × configurations × seeds, then a report.
+"""The built-in experiments (docs/design.md §10): scenario × configurations × seeds, then a report.
 
 | experiment | scenario | configurations (label: controller/observer) | baseline |
 |---|---|---|---|

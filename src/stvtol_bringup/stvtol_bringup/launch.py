@@ -1,4 +1,4 @@
-"""Start a planned run's nodes and supervise it (DESIGN.md §1, §4).
+"""Start a planned run's nodes and supervise it (docs/design.md §1, §4).
 
 Two ways, same nodes and parameter files:
 

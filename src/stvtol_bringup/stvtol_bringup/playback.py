@@ -1,4 +1,4 @@
-"""ROS-free playback core: what to publish when, from a rosbag2 bag (DESIGN.md §9 player).
+"""ROS-free playback core: what to publish when, from a rosbag2 bag (docs/design.md §9 player).
 
 Messages keep their recorded spacing: a message logged at bag time t is due at wall time
 ``wall_start + (t − t_begin) / rate`` with ``t_begin = t_first + start_offset`` (the start offset

@@ -1,4 +1,4 @@
-"""``player`` node: republish a bag's topics, raw, with their original timing (DESIGN.md §9).
+"""``player`` node: republish a bag's topics, raw, with their original timing (docs/design.md §9).
 
 Each selected topic gets a publisher of its recorded type (remapped name if asked, QoS like the
 recording: reliable unless recorded best effort, transient local when it was latched) and its

@@ -1,7 +1,7 @@
-"""``recorder`` node: record topics raw (serialized CDR) into a rosbag2/MCAP bag (DESIGN.md §9).
+"""``recorder`` node: record topics raw (serialized CDR) into a rosbag2/MCAP bag (design §9).
 
 Subscribes with ``raw=True`` so payloads are written exactly as they travelled, never decoded.
-Topics: the ``topics`` list plus everything under ``prefixes``. Contract topics (DESIGN.md §3)
+Topics: the ``topics`` list plus everything under ``prefixes``. Contract topics (docs/design.md §3)
 are subscribed at start-up, before any publisher exists, so tick 0 of a lockstep run is never
 missed; other topics are discovered from the ROS graph every ``discovery_period_s`` (wall clock).
 QoS follows the publishers like ``ros2 bag record``: reliable unless a publisher is best effort,

@@ -17,9 +17,9 @@ node's final parameters (the scenario's, then what the run fixes: seeds, duratio
 mode, observer kind, controller law, sim time, the recorder's output), ready to be written as
 standard ``<node>: ros__parameters:`` files.
 
-The plant's ``model`` (``3dof`` | ``6dof``, DESIGN.md §5) is the one switch between the
+The plant's ``model`` (``3dof`` | ``6dof``, docs/design.md §5) is the one switch between the
 longitudinal and the full rigid-body flight: the controller's ``model`` is set from it (it adds
-the roll/yaw hold and the lateral position loop, DESIGN.md §8); a scenario that gives the
+the roll/yaw hold and the lateral position loop, docs/design.md §8); a scenario that gives the
 controller a different model is refused. The observer stays longitudinal in both.
 
 The wind wall has one source of truth, the ``fawg`` node's ``wall_center_ned`` and

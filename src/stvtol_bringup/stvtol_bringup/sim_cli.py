@@ -1,4 +1,4 @@
-"""``stvtol-sim``: run a scenario's node graph (DESIGN.md §1, §4, §10).
+"""``stvtol-sim``: run a scenario's node graph (docs/design.md §1, §4, §10).
 
     stvtol-sim run <scenario> [--controller ssmc|pid] [--observer scfo|leso|lesof] [--seed N]
                               [--out DIR] [--composed] [--executor single|events] [--realtime]

@@ -1,1 +1,1 @@
-"""Monte Carlo campaigns over the stvtol batch cores (issue 9; DESIGN.md §2, §9, §10)."""
+"""Monte Carlo campaigns over the stvtol batch cores (issue 9; docs/design.md §2, §9, §10)."""

@@ -60,7 +60,7 @@ def _report(spec: CampaignSpec, results: Path, wall_s: float | None = None) -> P
     if not table.is_file():
         raise CampaignError(f"{results}: no {TABLE} (run the campaign first)")
     rows = read_csv(table)
-    notes = [f"Table: `{TABLE}` (one row per run, every DESIGN.md §9 metric)."]
+    notes = [f"Table: `{TABLE}` (one row per run, every docs/design.md §9 metric)."]
     if wall_s is not None:
         notes.append(f"Wall time of this invocation: {wall_s:.1f} s.")
     return write_report(rows, list(spec.grid), spec.report_metrics, results, spec.name,

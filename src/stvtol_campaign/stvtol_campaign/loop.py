@@ -1,4 +1,4 @@
-"""The lockstep graph as one vectorised loop over B runs (DESIGN.md §2, §4).
+"""The lockstep graph as one vectorised loop over B runs (docs/design.md §2, §4).
 
 Each tick k reproduces, for every batch row, what the ROS graph does in lockstep at 200 Hz:
 

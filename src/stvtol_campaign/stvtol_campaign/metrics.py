@@ -1,4 +1,4 @@
-"""Per-run DESIGN.md §9 metrics of a batch, computed by ``stvtol_analysis`` itself.
+"""Per-run docs/design.md §9 metrics of a batch, computed by ``stvtol_analysis`` itself.
 
 Each batch row becomes a :class:`stvtol_analysis.signals.RunSignals` holding what the graph's
 bag would give after alignment (truth, controller reference, observer estimate, true and

@@ -1,4 +1,4 @@
-"""From a run plan's node parameters to the core objects the nodes would build (DESIGN.md §2).
+"""From a run plan's node parameters to the core objects the nodes would build (docs/design.md §2).
 
 A batch run of seed s must be the graph run of seed s, so the batch loop does not invent its
 own settings: it takes the ``RunPlan`` that ``stvtol-sim`` would run (every node's
@@ -88,7 +88,7 @@ class LoopSetup:
     """Everything a batch run needs, resolved from one plan (picklable; no seeds inside).
 
     ``plant_params`` is the simulated vehicle, ``model_params`` the nominal model of the
-    observer and controller (they differ under a mismatch, DESIGN.md §10 robustness sweeps).
+    observer and controller (they differ under a mismatch, docs/design.md §10 robustness sweeps).
     ``seed_offsets`` maps a random source to its offset from the run seed.
     """
 

@@ -5,7 +5,7 @@ A grid point names a scenario, the controller and observer, and parameter values
 ``ros__parameters`` — so that the batch loop and a graph replay see the same numbers. Model
 mismatch scales the *plant's* vehicle (mass, the three inertias, and the aerodynamic
 coefficients C_L0, C_Lα, C_D0, C_mα, C_mq) against the nominal model that the observer and
-controller keep (DESIGN.md §5, §10); in a replay the plant gets a written vehicle file.
+controller keep (docs/design.md §5, §10); in a replay the plant gets a written vehicle file.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 A replay plans the run exactly as ``stvtol-sim`` would (the campaign's node parameters, the
 seed, a plant vehicle file when the point has a model mismatch), executes it composed in
 lockstep (:func:`stvtol_bringup.sim_cli.execute`), reads the bag with ``stvtol_analysis``
-and compares, over the replay's duration, the graph's trajectories and DESIGN.md §9 metrics
+and compares, over the replay's duration, the graph's trajectories and docs/design.md §9 metrics
 with the batch loop's for the same seed.
 
 Agreement tolerance (README "Monte Carlo campaigns"): every state sample (truth, estimate and

@@ -32,7 +32,7 @@ from stvtol_campaign.shards import (  # noqa: E402
 )
 from stvtol_campaign.stats import Paired, Summary, paired, summarize  # noqa: E402
 
-#: The paper's orderings as (candidate, baseline) pairs (DESIGN.md §10).
+#: The paper's orderings as (candidate, baseline) pairs (docs/design.md §10).
 CONTROLLER_PAIRS = (("ssmc", "pid"),)
 OBSERVER_PAIRS = (("scfo", "leso"), ("scfo", "lesof"), ("lesof", "leso"))
 UNITS = {"X": "m", "u": "m/s", "theta": "rad", "q": "rad/s", "Z": "m", "w": "m/s",

@@ -1,4 +1,4 @@
-"""Shards: groups of runs of one configuration, vectorised together in one task (DESIGN.md §2).
+"""Shards: groups of runs of one configuration, vectorised together in one task (docs/design.md §2).
 
 A shard is identified by the SHA-256 of its canonical JSON spec (configuration, duration,
 seeds, metric options), so an interrupted campaign recognises the shards it already finished

@@ -1,4 +1,4 @@
-"""Frame conventions of the topic contract (DESIGN.md §3).
+"""Frame conventions of the topic contract (docs/design.md §3).
 
 World ``map_ned`` (x north = wind/heading direction, y east, z down); body ``base_link_frd``.
 Orientation quaternions rotate body FRD vectors into NED and travel as (x, y, z, w). The

@@ -1,4 +1,4 @@
-"""Tick-indexed mailbox for lockstep nodes (DESIGN.md §4), free of ROS.
+"""Tick-indexed mailbox for lockstep nodes (docs/design.md §4), free of ROS.
 
 Each input stream delivers samples stamped with a tick index. The mailbox keeps at most one
 sample per (stream, tick), reports when every required stream holds the current tick, and

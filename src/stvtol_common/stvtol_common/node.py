@@ -4,7 +4,7 @@ and the end of a run as a value rather than an exception through the executor.
 rclpy (Jazzy, 7.1.6) gives every publisher and subscription default QoS event handlers
 (incompatible QoS, incompatible type) unless told otherwise. Each handler is a waitable that
 the Python executors put into a freshly built wait set on every wait, so at 200 Hz lockstep, with
-one wait per message in the tick chain (DESIGN.md §4), they cost more than the messages: the
+one wait per message in the tick chain (docs/design.md §4), they cost more than the messages: the
 composed paper_fawg_hover graph ran at real-time factor 0.35 with them and 0.53 without
 (SingleThreadedExecutor, 4 s, same machine, back to back).
 

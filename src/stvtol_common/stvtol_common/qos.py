@@ -1,4 +1,4 @@
-"""QoS profiles of the topic contract (DESIGN.md §3 "QoS")."""
+"""QoS profiles of the topic contract (docs/design.md §3 "QoS")."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ def latched_qos() -> QoSProfile:
 
 
 def stream_qos(lockstep: bool, sensor_like: bool) -> QoSProfile:
-    """The profile a stream gets in the given timing mode (DESIGN.md §3).
+    """The profile a stream gets in the given timing mode (docs/design.md §3).
 
     In lockstep everything is reliable; in real time sensor-like streams are best effort.
     """

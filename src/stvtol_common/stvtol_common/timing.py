@@ -1,4 +1,4 @@
-"""Lockstep tick clock (DESIGN.md §4): tick k has sim time t_k = k·Δt, stamped exactly.
+"""Lockstep tick clock (docs/design.md §4): tick k has sim time t_k = k·Δt, stamped exactly.
 
 Stamps are built from integer nanoseconds (k·Δt_ns) so that every node derives the same stamp
 for the same tick and matching by stamp is exact.

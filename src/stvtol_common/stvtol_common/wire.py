@@ -7,7 +7,7 @@ delivery costs a node (measured on the 2-core machine, a subscriber process with
 EventsExecutor: 330–370 µs of CPU per Odometry taken as a message, 160 µs taken raw; rosbags
 decodes it in ≈ 25 µs). In lockstep at 200 Hz the graph delivers five Odometry messages, two
 Imu and a dozen smaller ones per tick to Python callbacks, most of them on the tick chain
-plant → mocap → bridge → observer → controller → plant (DESIGN.md §4).
+plant → mocap → bridge → observer → controller → plant (docs/design.md §4).
 
 So :class:`stvtol_common.node.StvtolNode` subscribes to the types in :data:`DECODED_TYPES` raw
 (``raw=True``, the DDS sample's CDR bytes) and hands its callback the message decoded by

@@ -1,4 +1,4 @@
-"""Pitch ↔ quaternion conventions of the topic contract (DESIGN.md §3)."""
+"""Pitch ↔ quaternion conventions of the topic contract (docs/design.md §3)."""
 
 from __future__ import annotations
 

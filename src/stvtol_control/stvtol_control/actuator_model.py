@@ -1,4 +1,4 @@
-"""Nominal actuator model used by the controller (DESIGN.md §5 actuators, §8 ESMC).
+"""Nominal actuator model used by the controller (docs/design.md §5 actuators, §8 ESMC).
 
 The plant's servos and motors lag their commands: servo first-order lag τ_s with rate limit
 ω_max, motor thrust first-order lag τ_m. The controller runs the same nominal model on its own

@@ -1,4 +1,4 @@
-"""Control allocation and actuator saturation (DESIGN.md §8 "Allocation").
+"""Control allocation and actuator saturation (docs/design.md §8 "Allocation").
 
 δ_L = δ + δ_roll, δ_R = δ − δ_roll; σ_L = σ_T + Δσ_yaw, σ_R = σ_T − Δσ_yaw. Saturation protects
 the longitudinal channel first: δ is clipped to ±δ_max and σ_T to [σ_min, σ_max]; the roll and

@@ -4,14 +4,14 @@ Fixed before the asserted results were computed; every number here is part of th
 
 * plant: 3-DOF, vehicle mass ×1.1 against the nominal model, still-air hover trim start,
   hover at the origin, ``DURATION`` s per run, the first ``SKIP`` s discarded;
-* disturbance: lumped Dryden (DESIGN.md §6) with the package defaults of
+* disturbance: lumped Dryden (docs/design.md §6) with the package defaults of
   :class:`LumpedDrydenParameters` (σ_q = 1 rad/s², L_q = 10 m, σ_w = 0.5 m/s², L_w = 20 m,
   V = 5 m/s), one seed per run;
 * the plant is flown by the PID baseline on the measurement, and every observer runs on the
   *same* measurement sequence (same noise draws) and the same previous commands, so the data are
   identical and no observer changes the trajectory it is scored on;
 * gains: one ω_o = ``OMEGA`` rad/s for all; LESO (3ω, 3ω², ω³); SCFO poles at −ω_o with the
-  hover Jacobians; LESOF: LESO's β, α = (½, ¼) (DESIGN.md §7), δ_f = 10× the mocap noise std
+  hover Jacobians; LESOF: LESO's β, α = (½, ¼) (docs/design.md §7), δ_f = 10× the mocap noise std
   of the channel = (0.02 rad, 0.01 m), never tuned per run;
 * noise: "simulation-grade" sensing, 0.1× the mocap emulator's σ (θ 0.2 mrad, z 0.1 mm,
   velocity 3 mm/s, gyro 0.2 mrad/s) is the asserted condition; mocap-grade (1×) and noise-free

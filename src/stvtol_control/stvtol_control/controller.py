@@ -1,6 +1,6 @@
 """The flight controller core: prefilters, outer loop, ESMC or PID, lateral hold, allocation.
 
-One :meth:`FlightController.step` per tick (DESIGN.md §8):
+One :meth:`FlightController.step` per tick (docs/design.md §8):
 
 1. the position setpoint (x_d, z_d) passes the position prefilter → (x_r, u_r), (z_r, w_r, ẇ_r);
 2. the shared horizontal loop gives θ_d, which the pitch prefilter turns into (θ_r, q_r, q̇_r);

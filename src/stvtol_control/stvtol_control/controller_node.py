@@ -1,4 +1,4 @@
-"""``controller`` node: ESMC or PID answering each lockstep tick once (DESIGN.md §3, §4, §8).
+"""``controller`` node: ESMC or PID answering each lockstep tick once (docs/design.md §3, §4, §8).
 
 Trigger: ``law: esmc`` → the observer's ``/stvtol/observer/state`` and
 ``/stvtol/observer/disturbance`` for tick k (both needed); ``law: pid`` → ``/stvtol/imu`` for
@@ -13,7 +13,7 @@ newest ``/stvtol/setpoint`` (``initial_setpoint`` until one arrives). Outputs st
 waits for ``/stvtol/imu`` (its gyro p, r are the roll/yaw hold's rates), the odometry's full
 attitude gives (φ, ψ) and its y, v_y feed the lateral position loop (target y from the
 setpoint); the roll/yaw hold's output is superposed through the allocation, which protects the
-longitudinal channel first (DESIGN.md §8). The reference then carries y_d in position.y and
+longitudinal channel first (docs/design.md §8). The reference then carries y_d in position.y and
 the attitude reference R_y(θ_r)·Exp(φ_r e_x + ψ_r e_z) (its nose pitch is still θ_r). With
 ``model: 3dof`` no lateral command is sent (the 3-DOF plant has no lateral states; holding
 the noise of the measured roll/yaw would only add differential commands).

@@ -1,7 +1,7 @@
 """ROS-free 6-DOF closed loop with the lateral loops on (tests, crosswind sweeps).
 
 A deliberately small sibling of :mod:`stvtol_control.simulation` for the lateral path
-(DESIGN.md §5 6-DOF plant, §8 lateral hold and allocation): one 6-DOF
+(docs/design.md §5 6-DOF plant, §8 lateral hold and allocation): one 6-DOF
 :class:`~stvtol_dynamics.simulator.PlantSimulator` (a batch of rows), flown by the
 :class:`~stvtol_control.controller.FlightController` with the measured attitude, body rates
 and lateral position (y, v_y) — what the ``controller`` node feeds it with ``model: 6dof``.

@@ -1,7 +1,7 @@
 """The graph's lockstep tick on the project's batched cores, with loop-breaking points.
 
 :class:`GraphLoop` reproduces, per batch row, one 5 ms tick of the ROS graph in steady wind
-(the order of ``stvtol_campaign.loop``, DESIGN.md §4), noise-free:
+(the order of ``stvtol_campaign.loop``, docs/design.md §4), noise-free:
 
 1. plant ground truth at t_k (:class:`~stvtol_dynamics.simulator.PlantSimulator`); the gyro
    reads the true pitch rate (IMU noise and bias zero);

@@ -1,11 +1,11 @@
-"""Equivalent sliding-mode control on (θ, q, z, w) (DESIGN.md §8).
+"""Equivalent sliding-mode control on (θ, q, z, w) (docs/design.md §8).
 
 With e₁ = x₁ − x₁ᵣ, e₂ = x₂ − x₂ᵣ and the sliding variable s = λ∘e₁ + e₂:
 
     u_eq = B⁻¹(−f(x̂) − λ∘e₂ + ẋ₂ᵣ),  u_sw = −B⁻¹ K∘tanh(s/ε),  u_d = −B⁻¹ d̂,
     u = u_eq + u_sw + u_d  (then actuator saturation).
 
-``EsmcGains.decoupling`` chooses the matrix that is inverted: the full B (DESIGN) or, by
+``EsmcGains.decoupling`` chooses the matrix that is inverted: the full B (docs/design.md) or, by
 default, its diagonal (see the field's comment).
 
 The nominal acceleration is nonlinear in u, so f and B come from the split about the previous
@@ -43,7 +43,7 @@ class EsmcGains:
     boundary: tuple[float, float] = (0.4, 0.2)
     min_det: float = 1e-6
     max_condition: float = 1e6
-    #: "full": invert B (DESIGN.md §8); "diagonal": invert diag(B) — each channel uses its own
+    #: "full": invert B (docs/design.md §8); "diagonal": invert diag(B) — each channel uses its own
     #: input (δ for θ, σ_T for z) and the cross terms are left to the observer and the next
     #: tick's Newton step. Default "diagonal": the still-air model's cross term ∂q̇/∂σ_T
     #: (slipstream on the wing) is wrong in a belly wind, and inverting it destabilises the
@@ -103,7 +103,7 @@ class ESMC:
         ẋ₂ᵣ = (q̇_r, ẇ_r); ``previous_input`` = u_p, the command the observer's d̂ refers to
         (the acceleration now is a(x̂, u_p) + d̂); ``actuator_state`` = u_a, where the modelled
         actuators are (default u_p): the Newton step is taken about u_a with B = B(x̂, u_a),
-        i.e. f = a(x̂, u_p) − B u_a in the DESIGN formula.
+        i.e. f = a(x̂, u_p) − B u_a in the docs/design.md formula.
         """
         g = self.gains
         x = np.asarray(estimate, dtype=float)

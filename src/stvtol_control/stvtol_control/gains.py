@@ -1,4 +1,4 @@
-"""Observer gains from a bandwidth ω_o and the discrete stability check (DESIGN.md §7).
+"""Observer gains from a bandwidth ω_o and the discrete stability check (docs/design.md §7).
 
 * LESO/LESOF: (β₁, β₂, β₃) = (3ω_o, 3ω_o², ω_o³) — error poles at −ω_o (triple).
 * SCFO: per channel, the nominal error dynamics with the Jacobians frozen at hover,

@@ -1,4 +1,4 @@
-"""Roll and yaw hold for the 6-DOF plant (DESIGN.md §8 "Lateral").
+"""Roll and yaw hold for the 6-DOF plant (docs/design.md §8 "Lateral").
 
 Attitude split: R = R_y(θ)·R_res with θ the longitudinal pitch (:func:`quaternion_to_pitch`);
 the residual rotation vector of R_res has body-x (roll φ, about the nose axis) and body-z (yaw ψ)
@@ -8,17 +8,17 @@ b_roll = ∂ṗ/∂δ_roll and b_yaw = ∂ṙ/∂Δσ_yaw (:func:`hover_lateral_
 
     δ_roll = −(ω² e_φ + 2ζω p + k_i ∫e_φ)/b_roll,  Δσ_yaw = −(ω² e_ψ + 2ζω r + k_i ∫e_ψ)/b_yaw
 
-with e = (φ − φ_r, ψ − ψ_r). DESIGN §8 holds both at zero (φ_r = ψ_r = 0). At hover the nose
+with e = (φ − φ_r, ψ − ψ_r). docs/design.md §8 holds both at zero (φ_r = ψ_r = 0). At hover the nose
 (body x) is vertical, so φ turns the belly (the heading the wind meets) and ψ tilts the thrust
 axis sideways: a rotation ψ about body z moves the nose toward +y (nose_y = sin ψ).
 
-**Lateral position loop (extension; DESIGN §8 is silent on y).** Holding ψ = 0 leaves the
+**Lateral position loop (extension; docs/design.md §8 is silent on y).** Holding ψ = 0 leaves the
 vehicle nothing to push against a side force, so in a crosswind it drifts downwind without
 bound. :class:`LateralPositionLoop` mirrors the horizontal x loop (same gains, same
 anti-windup): ψ_r = sat((k_y e_y + k_v e_v + k_i ∫e_y)/g, tilt_limit) with e_y = y_d − y,
 e_v = −v_y [m, m/s], then the pitch command's prefilter (ω = 15 rad/s) gives (ψ_r, ψ̇_r)
 for the hold (the controller does that). It is on by default in the 6-DOF controller and can
-be switched off (``lateral_position_loop: false``), which gives the DESIGN's literal "hold
+be switched off (``lateral_position_loop: false``), which gives the docs/design.md's literal "hold
 zero".
 """
 
@@ -140,7 +140,7 @@ def attitude_with_roll_yaw(pitch: ArrayLike, roll: ArrayLike, yaw: ArrayLike) ->
 @dataclass(frozen=True)
 class LateralPositionGains:
     """y loop: k_y [1/s²], k_v [1/s], k_i [1/s³], sideways tilt limit [rad], g [m/s²];
-    ``enabled`` False holds ψ_r = 0 (DESIGN §8 literally). Defaults = the x loop's gains."""
+    ``enabled`` False holds ψ_r = 0 (docs/design.md §8 literally). Defaults = the x loop's gains."""
 
     enabled: bool = True
     k_y: float = 1.0

@@ -1,4 +1,4 @@
-"""Message ↔ array conversions for the control nodes (topic contract, DESIGN.md §3).
+"""Message ↔ array conversions for the control nodes (topic contract, docs/design.md §3).
 
 Only the nodes import this module. Odometry from the bridge (or ground truth) is
 ``map_ned``/``base_link_frd``: pose in NED, twist in body FRD; the observer's state uses

@@ -1,12 +1,12 @@
-"""The control-oriented view of the nominal model (DESIGN.md §7, §8).
+"""The control-oriented view of the nominal model (docs/design.md §7, §8).
 
 Channels: x₁ = (θ, z), x₂ = (q, w), accelerations a = (q̇, ẇ), virtual inputs u = (δ, σ_T)
 (common deflection [rad], common throttle [0..1]). The nominal model of ``stvtol_dynamics``
 gives a(x, u), which is nonlinear in u. Two affine splits are used, one per job:
 
 * **Observers** split about a *fixed* reference input u₀ (the still-air hover trim):
-  f(x) = a(x, u₀) and the input effect b(x, u) = a(x, u) − a(x, u₀) (DESIGN's "B u"; exact, not
-  linearised). Then F = f(x) + d does not jump when the command changes, the Jacobians
+  f(x) = a(x, u₀) and the input effect b(x, u) = a(x, u) − a(x, u₀) (docs/design.md's "B u";
+  exact, not linearised). Then F = f(x) + d does not jump when the command changes, the Jacobians
   J₁ = ∂f/∂x₁, J₂ = ∂f/∂x₂ are exactly ``state_jacobians(x, u₀)``, and d̂ = x̂₃ − f(x̂) is the
   same quantity as the plant's ground truth d = (actual acceleration) − a(x, u_cmd).
 * **Controllers** (ESMC) split about the previous command u_p, where the vehicle is:

@@ -1,4 +1,4 @@
-"""``observer`` node: SCFO / LESO / LESOF on the ROS graph (DESIGN.md §3, §4, §7).
+"""``observer`` node: SCFO / LESO / LESOF on the ROS graph (docs/design.md §3, §4, §7).
 
 Triggered per tick by ``/stvtol/imu`` (stamped t_k). Tick k is processed once it holds the
 previous tick's command (stamped t_{k−1}; tick 0 uses the still-air trim) and, when the

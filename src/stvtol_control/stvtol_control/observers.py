@@ -1,11 +1,11 @@
-"""LESO, LESOF and SCFO on the two longitudinal channels (DESIGN.md §7), batch-ready.
+"""LESO, LESOF and SCFO on the two longitudinal channels (docs/design.md §7), batch-ready.
 
 Common interface: ``update(y, u, dt, horizontal=None, rates=None) -> (x̂, d̂)`` with
 
 * y = (θ, z) measured [rad, m], shape (..., 2); a row containing NaN means "no new
   measurement this tick" (mocap divisor, dropout): that row only predicts;
 * u = (δ, σ_T), the command applied over the last period (the previous tick's command,
-  DESIGN.md §4);
+  docs/design.md §4);
 * horizontal = (x, u) [m, m/s] from the measurement (aerodynamics need the airspeed);
 * rates = (q, w) [rad/s, m/s] measured, used only by the start (below);
 * x̂ = (θ̂, ẑ, q̂, ŵ) and d̂ = (d̂_q, d̂_w) = x̂₃ − f(x̂₁, x̂₂) at the update instant.
@@ -23,7 +23,7 @@ explicit start (it marks every row started); :meth:`Observer.wait_for_measuremen
 
 Model split (see :mod:`stvtol_control.model`): f(x) = a(x, u₀), b(x, u) = a(x, u) − a(x, u₀).
 
-Actuator model (``ObserverConfig.actuator_model``, an extension of DESIGN.md §7, off in the
+Actuator model (``ObserverConfig.actuator_model``, an extension of docs/design.md §7, off in the
 plain observers): the command is passed through the nominal servo/motor lag model
 (:mod:`stvtol_control.actuator_model`) and b uses the mean modelled actuator state over the
 period, so x̂₃ tracks only the disturbance the model does not know; the published d̂ adds the
@@ -63,7 +63,7 @@ OBSERVER_KINDS = ("scfo", "leso", "lesof")
 
 
 def fal(error: ArrayLike, alpha: float, delta: ArrayLike) -> Array:
-    """Han's fal: e/δ^(1−α) for |e| ≤ δ, |e|^α sgn(e) otherwise (DESIGN.md §7)."""
+    """Han's fal: e/δ^(1−α) for |e| ≤ δ, |e|^α sgn(e) otherwise (docs/design.md §7)."""
     e = np.asarray(error, dtype=float)
     d = np.asarray(delta, dtype=float)
     magnitude = np.abs(e)
@@ -83,7 +83,7 @@ class ObserverConfig:
     use_rate_state: bool = True
     pole_ratios: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     #: Feed the model the modelled actuator state instead of the raw command (see
-    #: :class:`Observer`); False is the plain DESIGN.md §7 observer.
+    #: :class:`Observer`); False is the plain docs/design.md §7 observer.
     actuator_model: bool = False
 
 
@@ -324,7 +324,7 @@ class LESOF(Observer):
 
 
 class SCFO(Observer):
-    """State compensation function observer (DESIGN.md §7): Jacobian-embedded x̂₃ and x̂₄.
+    """State compensation function observer (docs/design.md §7): Jacobian-embedded x̂₃ and x̂₄.
 
     Ablations: ``use_jacobians=False`` drops J₁x̂₂ + J₂(x̂₃ + b); ``use_rate_state=False``
     drops x̂₄ (β₄ = 0, x̂₄ ≡ 0) keeping β₁–β₃.

@@ -1,4 +1,4 @@
-"""Cascaded PID baseline: pitch PID → deflection, altitude PID → throttle (DESIGN.md §8).
+"""Cascaded PID baseline: pitch PID → deflection, altitude PID → throttle (docs/design.md §8).
 
 Per channel c ∈ {θ, z} (measured y, rate ẏ = q or w, prefiltered reference r, ṙ):
 

@@ -1,4 +1,4 @@
-"""Horizontal position loop, shared by SSMC and PID (DESIGN.md §8).
+"""Horizontal position loop, shared by SSMC and PID (docs/design.md §8).
 
     e_x = x_r − x,  e_u = u_r − u,
     θ_d = θ₀ − sat((k_x e_x + k_u e_u + k_i ∫e_x) / g, tilt_limit)

@@ -1,4 +1,4 @@
-"""Reference prefilter: smooth references with consistent derivatives (DESIGN.md §8).
+"""Reference prefilter: smooth references with consistent derivatives (docs/design.md §8).
 
 The controllers need x₁ᵣ, x₂ᵣ = ẋ₁ᵣ and ẋ₂ᵣ. A position setpoint (a step, a waypoint) or the
 outer loop's pitch command has no usable derivatives, so each passes through a critically damped

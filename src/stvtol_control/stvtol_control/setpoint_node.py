@@ -1,4 +1,4 @@
-"""``setpoint`` node: publishes ``/stvtol/setpoint`` (PoseStamped, ``map_ned``) (DESIGN.md §3).
+"""``setpoint`` node: publishes ``/stvtol/setpoint`` (PoseStamped, ``map_ned``) (docs/design.md §3).
 
 Event-driven in lockstep: one setpoint per ``/clock`` tick, stamped with the clock time and
 evaluated there (hover, step, sine or a YAML waypoint list; :mod:`stvtol_control.setpoints`).

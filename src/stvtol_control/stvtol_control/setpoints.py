@@ -1,4 +1,4 @@
-"""Setpoint generators: hover point, step, sine, and a YAML waypoint list (DESIGN.md §8).
+"""Setpoint generators: hover point, step, sine, and a YAML waypoint list (docs/design.md §8).
 
 Each generator maps sim time t [s] (scalar or array) to a NED position target (x, y, z) [m],
 shape t.shape + (3,). The sine is the paper's tracking target (§4.2): p(t) = p₀ + A·sin(2πt/T)

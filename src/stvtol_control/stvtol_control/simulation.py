@@ -2,7 +2,7 @@
 
 A batch of plants (:class:`stvtol_dynamics.simulator.PlantSimulator`, one row per seed) under
 the lumped Dryden disturbance (:mod:`stvtol_wind.lumped`, seeded per row) is flown by the
-:class:`FlightController`. Per tick k, in the lockstep order of DESIGN.md §4:
+:class:`FlightController`. Per tick k, in the lockstep order of docs/design.md §4:
 
 1. measure: y = (θ, z) + mocap noise, (x, u) + noise, gyro q + noise (one Generator per row);
 2. every observer updates with y_k and the previous command u_{k−1};

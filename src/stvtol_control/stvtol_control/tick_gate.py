@@ -1,4 +1,4 @@
-"""Which measurement a lockstep tick waits for (ROS-free; DESIGN.md §4).
+"""Which measurement a lockstep tick waits for (ROS-free; docs/design.md §4).
 
 The observer and the PID are triggered by ``/stvtol/imu`` (every tick) but need the mocap
 odometry, which may run at a divisor of the tick rate and with a latency. With divisor n and

@@ -1,4 +1,4 @@
-"""The ``controller`` node with ``model: 6dof`` over real DDS (issue 8; DESIGN.md §3, §8).
+"""The ``controller`` node with ``model: 6dof`` over real DDS (issue 8; docs/design.md §3, §8).
 
 A driver publishes odometry and IMU per tick (PID law, so the IMU is the trigger): the vehicle
 rolled 0.1 rad and 0.3 m east of the target. Checked: every tick answered once; the command is

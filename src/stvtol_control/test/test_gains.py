@@ -1,4 +1,4 @@
-"""Gain design from ω_o and the discrete stability check (DESIGN.md §7)."""
+"""Gain design from ω_o and the discrete stability check (docs/design.md §7)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""6-DOF lateral path (issue 8; DESIGN.md §5, §8): roll/yaw hold, y loop, allocation priority.
+"""6-DOF lateral path (issue 8; docs/design.md §5, §8): roll/yaw hold, y loop, allocation priority.
 
 Closed loops run on the real 6-DOF plant core (:mod:`stvtol_control.crosswind_sim`, noise-free
 unless stated, fixed seeds). They are short (1–3 s of sim time: the 6-DOF plant costs a few ms
@@ -33,8 +33,8 @@ def params():
 @pytest.mark.parametrize("law", ["pid", "esmc"])
 def test_symmetric_inputs_keep_the_lateral_states_at_zero(params, law):
     # A head-on (β = 0) wind ramp and a longitudinal manoeuvre: the 6-DOF model reduces exactly
-    # to the 3-DOF one for symmetric inputs (DESIGN §5), so the controller must never produce
-    # an asymmetric command and φ, ψ, y, v must stay 0 up to round-off. Bound 1e-9 (rad, m):
+    # to the 3-DOF one for symmetric inputs (docs/design.md §5), so the controller must never
+    # produce an asymmetric command and φ, ψ, y, v must stay 0 up to round-off. Bound 1e-9 (rad, m):
     # round-off of the quaternion integration is ~1e-15 per step; any lateral command —
     # even from a sign slip on a zero error — would show at ≥ 1e-6 within 1 s.
     r = fly(CrosswindRun(duration=1.0, wind=wind_from(3.0, 0.0), wind_ramp_s=1.0,
@@ -99,7 +99,7 @@ def test_roll_yaw_disturbance_is_rejected(params):
 
 def test_lateral_position_loop_holds_y_in_a_crosswind(params):
     # A 4 m/s wind from 45° ramped over 2 s, PID, 4 s. The side acceleration a of that wind on
-    # the trimmed vehicle is taken from the plant. Without the y loop (DESIGN §8's literal
+    # the trimmed vehicle is taken from the plant. Without the y loop (docs/design.md §8's literal
     # "hold ψ = 0") nothing opposes it. The side force grows with the square of the wind
     # (φ-theory: ½ρSη·C_y0·v, η ∝ |v|), so over the linear 2 s ramp it grows as a(t/2)²:
     # y(2 s) = a·2²/12, v(2 s) = a·2/3, then constant a: y(4 s) ≈ a·(1/3 + 4/3 + 2) = 3.67·a

@@ -1,4 +1,4 @@
-"""Odometry → controller measurement (DESIGN.md §3): the values, and each bad field named."""
+"""Odometry → controller measurement (docs/design.md §3): the values, and each bad field named."""
 
 from __future__ import annotations
 

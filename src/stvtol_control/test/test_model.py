@@ -1,5 +1,5 @@
 """The control view of the nominal model: the one-run model's float rows and the reduced
-differences give what the vectorised nominal model gives (DESIGN.md §7, §8)."""
+differences give what the vectorised nominal model gives (docs/design.md §7, §8)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Fixed-step classical Runge–Kutta (RK4) integration with substeps (DESIGN.md §4/§5).
+"""Fixed-step classical Runge–Kutta (RK4) integration with substeps (docs/design.md §4/§5).
 
 Inputs (command, wind, lumped disturbance) are held constant over the step (zero-order hold,
 the plant applies the tick-k command over [t_k, t_{k+1})).

@@ -1,6 +1,6 @@
 """Index layout of commands, disturbances and model states (shared by all models).
 
-Command vector (the order of ``/stvtol/actuators/command`` joint names, DESIGN.md §3):
+Command vector (the order of ``/stvtol/actuators/command`` joint names, docs/design.md §3):
 ``[left_servo (rad), right_servo (rad), left_motor (throttle 0..1), right_motor (throttle 0..1)]``.
 
 Lumped disturbance vector: ``[d_u (m/s²), d_w (m/s²), d_q (rad/s²)]`` — added to u̇ = ẍ, ẇ = z̈

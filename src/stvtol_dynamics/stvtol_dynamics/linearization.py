@@ -1,4 +1,4 @@
-"""Numerical linearization ẋ ≈ A δx + B δu at any operating point (DESIGN.md §5).
+"""Numerical linearization ẋ ≈ A δx + B δu at any operating point (docs/design.md §5).
 
 A = ∂f/∂x and B = ∂f/∂command of a model's full state derivative, by
 ``scipy.differentiate.jacobian`` (adaptive central differences with Richardson extrapolation).

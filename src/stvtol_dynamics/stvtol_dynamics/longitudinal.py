@@ -1,4 +1,4 @@
-"""3-DOF longitudinal rigid-body model of the ST-VTOL (DESIGN.md §5).
+"""3-DOF longitudinal rigid-body model of the ST-VTOL (docs/design.md §5).
 
 State ``[x, z, u, w, θ, q, T_L, T_R, δ_L, δ_R]`` (NED position and inertial velocity, pitch
 θ with 0 = nose horizontal, pitch rate q, actuator states). Per thrust unit i the body force is
@@ -9,7 +9,7 @@ Tᵢ(cos δᵢ, −sin δᵢ) applied l_T ahead of the CG, so in NED
     θ̇  = q
     I_yy q̇ = l_T Σ Tᵢ sin δᵢ + M_a + I_yy d_q
 
-which is DESIGN.md §5's form with T = ΣTᵢ and δ = mean δᵢ for symmetric inputs. (X_a, Z_a, M_a)
+which is docs/design.md §5's form with T = ΣTᵢ and δ = mean δᵢ for symmetric inputs. (X_a, Z_a, M_a)
 are the φ-theory wing loads of :func:`stvtol_dynamics.aerodynamics.longitudinal_loads` (free
 stream and propeller wash, Lustosa 2019), the forces rotated from body to NED; the
 air-relative velocity is v − v_wind.

@@ -1,10 +1,10 @@
-"""The nominal longitudinal model that observers and controllers use (DESIGN.md §5, §7).
+"""The nominal longitudinal model that observers and controllers use (docs/design.md §5, §7).
 
 It is the 3-DOF equations of :mod:`stvtol_dynamics.longitudinal` in still air, with no
 disturbance and with the commanded inputs taken as achieved (no motor or servo lag): the
 virtual inputs u = (δ, σ_T) are the common deflection [rad] and the common throttle [0..1],
 so T_L = T_R = σ_T·T_max and δ_L = δ_R = δ. The measured/estimated channels are ordered as in
-DESIGN.md §7: x₁ = (θ, z), x₂ = (q, w), accelerations a = (q̇, ẇ).
+docs/design.md §7: x₁ = (θ, z), x₂ = (q, w), accelerations a = (q̇, ẇ).
 
 For an observer or controller it provides the accelerations a(x, u), the input matrix
 B = ∂a/∂u and the state Jacobians J₁ = ∂a/∂x₁, J₂ = ∂a/∂x₂ at any operating point (central

@@ -1,4 +1,4 @@
-"""Vehicle parameters (DESIGN.md §5), loaded from ``config/vehicle.yaml`` and validated.
+"""Vehicle parameters (docs/design.md §5), loaded from ``config/vehicle.yaml`` and validated.
 
 Each YAML entry is ``{value, unit, source}`` with ``source`` ∈ {paper, Lustosa 2019, assumed}
 ("paper": the ST-VTOL study; "Lustosa 2019": the φ-theory aerodynamic model, see

@@ -1,4 +1,4 @@
-"""``plant`` node: the simulated ST-VTOL on the ROS graph (DESIGN.md §3, §4).
+"""``plant`` node: the simulated ST-VTOL on the ROS graph (docs/design.md §3, §4).
 
 A thin adapter around :class:`stvtol_dynamics.simulator.PlantSimulator`.
 
@@ -486,7 +486,7 @@ class PlantNode(StvtolNode):
     # Per-tick messages are rosbags objects (stvtol_common.wire): the publishers send their CDR.
     def _odom_message(self, stamp: object, truth: GroundTruth) -> object:
         """Ground truth as nav_msgs/Odometry: NED position, FRD→NED quaternion, FRD body
-        velocity [m/s] and rates [rad/s] (DESIGN.md §3)."""
+        velocity [m/s] and rates [rad/s] (docs/design.md §3)."""
         return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, truth.position, truth.quaternion,
                              truth.velocity_body, truth.body_rates)
 

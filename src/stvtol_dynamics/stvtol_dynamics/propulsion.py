@@ -1,4 +1,4 @@
-"""Propulsion: motor lag, propeller torque and the servos of the tilting mounts (DESIGN.md §5).
+"""Propulsion: motor lag, propeller torque and the servos of the tilting mounts (docs/design.md §5).
 
 Thrust of unit i follows its throttle through a first-order motor lag,
 Ṫᵢ = (σᵢ·T_max − Tᵢ)/τ_m; propeller torque is Qᵢ = (C_Q·D / C_T)·Tᵢ. The slipstream's load on

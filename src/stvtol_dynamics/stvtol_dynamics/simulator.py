@@ -1,9 +1,9 @@
 """The plant core: one (or a batch of) simulated ST-VTOL(s) stepped at the control rate.
 
 Owns the model state, applies a validated actuator command with zero-order hold over the
-control period (RK4 substeps at the physics rate, DESIGN.md §4), computes the true lumped
+control period (RK4 substeps at the physics rate, docs/design.md §4), computes the true lumped
 disturbance d = (actual acceleration) − (nominal-model acceleration with the commanded inputs)
-(DESIGN.md §5), the ground-truth outputs and the checks that end a run. No ROS in here: the
+(docs/design.md §5), the ground-truth outputs and the checks that end a run. No ROS in here: the
 ``plant`` node, the batch simulator and the tests all drive this class.
 
 **Run outcomes** (:class:`Outcome`, in plain words like RotorPy's ``ExitStatus``): a run
@@ -281,7 +281,7 @@ class PlantSimulator:
 
     def true_disturbance(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike,
                          rate: Array | None = None) -> Array:
-        """d = (d_u, d_w, d_q): actual minus nominal-model acceleration (DESIGN.md §5).
+        """d = (d_u, d_w, d_q): actual minus nominal-model acceleration (docs/design.md §5).
 
         The nominal model sees the commanded inputs (common δ = mean servo command, common
         σ_T = mean throttle), still air and no disturbance; so d collects wind, the injected

@@ -1,4 +1,4 @@
-"""6-DOF rigid-body model of the ST-VTOL with quaternion attitude (DESIGN.md §5).
+"""6-DOF rigid-body model of the ST-VTOL with quaternion attitude (docs/design.md §5).
 
 State ``[p_NED (3), v_NED (3), q_xyzw (4) body FRD → NED, ω_body = (p, q, r) (3),
 T_L, T_R, δ_L, δ_R]``. Thrust unit i sits at r_i = (l_T, ∓y_p, 0) (left at −y) and pushes

@@ -1,4 +1,4 @@
-"""Hover trim (DESIGN.md §5): inputs and pitch that hold a position in a constant wind.
+"""Hover trim (docs/design.md §5): inputs and pitch that hold a position in a constant wind.
 
 Solves the nominal 3-DOF equations u̇ = ẇ = q̇ = 0 at zero velocity and pitch rate for the
 pitch θ, the common deflection δ and the common throttle σ_T with

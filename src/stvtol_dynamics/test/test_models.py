@@ -1,4 +1,4 @@
-"""3-DOF and 6-DOF plant physics (DESIGN.md §5): free fall, hover, reduction, disturbance truth."""
+"""3-DOF and 6-DOF plant physics (docs/design.md §5): free fall, hover, reduction, disturbance."""
 
 import numpy as np
 import pytest
@@ -149,7 +149,7 @@ def test_pitch_damping_opposes_pitch_rate_and_vanishes_with_airspeed(params):
 
 
 def test_six_dof_roll_and_yaw_authority(params, still_air_trim):
-    """Opposite deflections roll (body x), differential thrust yaws (body z), DESIGN §8 signs.
+    """Opposite deflections roll (body x), differential thrust yaws (body z) (docs/design.md §8).
 
     The wing behind each propeller straightens the tilted wash (φ-theory's interaction term
     ½(S_wet/S_p)C_dπ/2 T sin δ at the same lateral arm), which takes that fraction of the roll

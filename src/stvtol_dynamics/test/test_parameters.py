@@ -1,4 +1,4 @@
-"""Vehicle parameter file: defaults as DESIGN.md §5, validation errors name key/value/range."""
+"""Vehicle parameter file: defaults as docs/design.md §5, validation errors name key/value/range."""
 
 from pathlib import Path
 
@@ -31,7 +31,7 @@ def test_defaults_are_design_values(default_data):
     assert (p.inertia_xx, p.inertia_yy, p.inertia_zz) == (2.2e-3, 1.6e-3, 3.4e-3)
     assert p.max_thrust_per_unit == 3.0 and p.thrust_arm == 0.10
     assert p.broadside_drag_coefficient == 1.5 and p.static_margin == 0.10
-    # paper vs assumed marked as DESIGN.md says: mass and propeller from the paper.
+    # paper vs assumed marked as docs/design.md says: mass and propeller from the paper.
     assert default_data["mass"]["source"] == "paper"
     assert default_data["propeller_diameter"]["source"] == "paper"
     assert default_data["inertia_yy"]["source"] == "assumed"

@@ -34,7 +34,7 @@ def test_hover_trim_zeroes_the_accelerations(params, wind_speed):
 
 def test_trim_leans_into_a_belly_wind(params, still_air_trim):
     """A wind along −x on the belly needs the nose tilted toward +x (θ below the still-air trim),
-    DESIGN.md §8 expects a steady 6 m/s wind to trim around 40–50° (here with slipstream)."""
+    docs/design.md §8 expects a steady 6 m/s wind to trim around 40–50° (here with slipstream)."""
     windy = hover_trim(params, (-6.0, 0.0, 0.0))
     assert np.radians(35) < windy.pitch < np.radians(55)
     assert windy.pitch < still_air_trim.pitch - np.radians(20)

@@ -3,7 +3,7 @@ per run), of the bridge estimator, and of both nodes' pose callbacks (message in
 message out; the publisher only encodes, no DDS). Prints figures; asserts nothing (speed is
 not a test).
 
-The stream is a 200 Hz hover (nose up, NED/FRD, DESIGN.md §3) with a few cm of motion and a
+The stream is a 200 Hz hover (nose up, NED/FRD, docs/design.md §3) with a few cm of motion and a
 ±0.1 rad pitch oscillation, seen through the emulator's default noise in the ENU convention.
 
     .venv/bin/python src/stvtol_mocap_bridge/benchmarks/bench_mocap.py [--samples N] [--no-nodes]

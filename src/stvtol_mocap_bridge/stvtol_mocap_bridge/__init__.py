@@ -1,1 +1,1 @@
-"""Mocap pose bridge and mocap emulator for stvtol (DESIGN.md §3): ROS-free cores + nodes."""
+"""Mocap pose bridge and mocap emulator for stvtol (docs/design.md §3): ROS-free cores + nodes."""

@@ -1,4 +1,4 @@
-"""The bridge's pose estimator over a batch of runs (Monte Carlo campaigns, DESIGN.md §2).
+"""The bridge's pose estimator over a batch of runs (Monte Carlo campaigns, docs/design.md §2).
 
 :class:`BatchPoseEstimator` applies the rules of
 :class:`~stvtol_mocap_bridge.pose_estimator.MocapPoseEstimator` (same checks in the same order,

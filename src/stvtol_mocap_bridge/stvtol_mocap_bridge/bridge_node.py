@@ -1,7 +1,7 @@
 """``bridge`` node: mocap ``PoseStamped`` → ``/stvtol/odom`` + ``/stvtol/mocap/status``.
 
 A thin adapter over :class:`~stvtol_mocap_bridge.pose_estimator.MocapPoseEstimator` and
-:class:`~stvtol_mocap_bridge.stream_health.StreamHealth` (DESIGN.md §3, §4):
+:class:`~stvtol_mocap_bridge.stream_health.StreamHealth` (docs/design.md §3, §4):
 
 * event-driven: one ``nav_msgs/Odometry`` per accepted pose, stamped with the pose's sample
   time, frame ``map_ned``, child ``base_link_frd``; the twist is in the child frame (REP-105);

@@ -1,9 +1,9 @@
 """Mocap emulator: what a motion-capture system would report of the true pose (batch-ready).
 
-Timing, in control ticks of the lockstep clock (DESIGN.md §4): the system *captures* at the
+Timing, in control ticks of the lockstep clock (docs/design.md §4): the system *captures* at the
 ticks k with k mod ``rate_divisor`` = 0 (rate = control rate / divisor) and *delivers* each
 capture ``latency_ticks`` later — at tick k the sample of tick k − n is released, stamped with
-its capture time t_{k−n} (every stamp is the sample time, DESIGN.md §3).
+its capture time t_{k−n} (every stamp is the sample time, docs/design.md §3).
 
 Measurement model per capture, per batch row b, in NED/FRD then converted to the mocap
 convention (``mocap_frames.ned_to_mocap``):

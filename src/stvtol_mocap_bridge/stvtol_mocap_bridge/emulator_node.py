@@ -1,7 +1,7 @@
 """``mocap_emulator`` node: ``/stvtol/ground_truth/odom`` → ``/mocap/<body>/pose``.
 
 A thin adapter over :class:`~stvtol_mocap_bridge.emulator_core.MocapEmulator` (batch size 1):
-event-driven on the ground truth (lockstep, DESIGN.md §4), the tick index comes from the
+event-driven on the ground truth (lockstep, docs/design.md §4), the tick index comes from the
 ground-truth stamp (``TickClock.tick_of``), and every released capture is published as a
 ``geometry_msgs/PoseStamped`` in the configured mocap convention, stamped with its capture time.
 Ground-truth messages that are off the tick grid, repeat or go back in time, or carry NaN/Inf
@@ -43,7 +43,7 @@ EMULATOR_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec("lockstep", True, "Lockstep QoS (reliable); false: best-effort sensor QoS.",
               read_only=True),
-    ParamSpec("control_rate_hz", 200.0, "Tick rate of the ground truth [Hz] (DESIGN.md §4).",
+    ParamSpec("control_rate_hz", 200.0, "Tick rate of the ground truth [Hz] (docs/design.md §4).",
               minimum=1.0, maximum=100000.0, read_only=True),
     ParamSpec("rate_divisor", 1, "Capture every n-th tick (mocap rate = control rate / n).",
               minimum=1, maximum=1000, read_only=True),

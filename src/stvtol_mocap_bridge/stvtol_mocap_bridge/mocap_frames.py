@@ -1,4 +1,4 @@
-"""Mocap frame conventions ↔ the stack's NED/FRD frames (DESIGN.md §3), on scipy's ``Rotation``.
+"""Mocap frame conventions ↔ the stack's NED/FRD frames (docs/design.md §3), on scipy ``Rotation``.
 
 A mocap pose is the pose of the rigid body's frame B_m in the mocap world frame W_m: position
 p_m (in W_m) and quaternion q_m rotating B_m vectors into W_m. The stack wants position in

@@ -1,6 +1,6 @@
 """Node tests over real DDS: a lockstep test plant → mocap_emulator → bridge, bad inputs, params.
 
-The test plant plays DESIGN.md §4's plant: at tick k it publishes ``/clock`` = t_k, waits until
+The test plant plays docs/design.md §4's plant: at tick k it publishes ``/clock`` = t_k, waits until
 the bridge has seen that clock, publishes the tick-k ground truth, and waits until the emulator
 has processed tick k and every odometry due for this tick (the capture of tick k − n) is in.
 """

@@ -1,4 +1,4 @@
-"""Wind disturbances for stvtol (DESIGN.md §6).
+"""Wind disturbances for stvtol (docs/design.md §6).
 
 ROS-free, batch-ready cores: :mod:`lumped` (the paper's §4.2 lumped Dryden disturbance),
 :mod:`mil8785c` + :mod:`shaping_filters` + :mod:`dryden_wind` (physical MIL-F-8785C Dryden

@@ -1,5 +1,5 @@
 """``dryden`` node: Dryden turbulence at the vehicle, one sample per lockstep tick
-(DESIGN.md §3, §4, §6).
+(docs/design.md §3, §4, §6).
 
 mode ``velocity``: subscribes ``/stvtol/ground_truth/odom`` and answers every tick with
 ``/wind/dryden/velocity`` (geometry_msgs/Vector3Stamped, NED [m/s], frame ``map_ned``) stamped

@@ -1,4 +1,4 @@
-"""Physical Dryden wind (MIL-F-8785C low altitude), batch-ready (DESIGN.md §6).
+"""Physical Dryden wind (MIL-F-8785C low altitude), batch-ready (docs/design.md §6).
 
 Per batch row: three independent shaping filters (u: first order; v, w: the standard
 second-order form, or the first-order simplification when ``shaping = "first_order"``) driven

@@ -1,4 +1,4 @@
-"""Per-fan first-order spin-up (DESIGN.md §6 (2)).
+"""Per-fan first-order spin-up (docs/design.md §6 (2)).
 
 Each fan's outlet speed U [m/s] follows its commanded speed U_cmd = duty·U_max with a
 first-order lag τ: U̇ = (U_cmd − U)/τ. The command is held constant between 10 Hz updates, so

@@ -1,4 +1,4 @@
-"""FAWG flow model: the wind at a point in front of the wall (DESIGN.md §6 (3)).
+"""FAWG flow model: the wind at a point in front of the wall (docs/design.md §6 (3)).
 
 Every fan i (centre (x_w, y_i, z_i), outlet speed U_i ≥ 0) issues a round turbulent jet along
 −x. At distance d = x_w − x ≥ 0 in front of the wall the jet has a Gaussian velocity profile

@@ -1,5 +1,5 @@
 """Fan-array wind generator: profile program → 10 Hz fan commands → fan lag → flow
-(DESIGN.md §6 "Fan-array wind generator", §4 timing).
+(docs/design.md §6 "Fan-array wind generator", §4 timing).
 
 Time is integer nanoseconds of sim time (the lockstep stamps). Commands are issued on the
 absolute grid t_n = n·T_cmd (T_cmd = 1/command_rate, 100 ms at 10 Hz) and held until the next

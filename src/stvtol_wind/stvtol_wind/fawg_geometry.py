@@ -1,4 +1,4 @@
-"""Fan-array wind generator geometry (DESIGN.md §6, paper §4.3).
+"""Fan-array wind generator geometry (docs/design.md §6, paper §4.3).
 
 A wall of ``module_rows × module_cols`` stackable modules, each a grid of
 ``fans_per_module_rows × fans_per_module_cols`` fans at a uniform centre-to-centre pitch p [m].

@@ -1,4 +1,4 @@
-"""``fawg`` node: the fan-array wind generator (DESIGN.md §3, §4, §6; paper §4.3).
+"""``fawg`` node: the fan-array wind generator (docs/design.md §3, §4, §6; paper §4.3).
 
 Subscribes ``/stvtol/ground_truth/odom``; on every tick it advances the FAWG model
 (:class:`stvtol_wind.fawg_generator.FanArrayWindGenerator`) to the tick's stamp, publishes the

@@ -1,4 +1,4 @@
-"""FAWG profile programs: time → per-fan target outlet speed (DESIGN.md §6 (1), paper §4.3).
+"""FAWG profile programs: time → per-fan target outlet speed (docs/design.md §6 (1), paper §4.3).
 
 A profile is a temporal envelope E(t) [m/s] (piecewise: steps, ramps, sinusoids) times a
 spatial sinusoid across the array height, plus optional small turbulence (applied by the

@@ -1,4 +1,4 @@
-"""The paper's lumped Dryden disturbance (§4.2; DESIGN.md §6 "Lumped mode").
+"""The paper's lumped Dryden disturbance (§4.2; docs/design.md §6 "Lumped mode").
 
 d_q [rad/s²] and d_w [m/s²] are independent first-order shaping-filter outputs,
 η̇ = −(V/L)η + σ√(2V/L)·ξ, i.e. OU processes with stationary variance σ² and correlation time

@@ -1,4 +1,4 @@
-"""MIL-F-8785C low-altitude Dryden turbulence intensities and scale lengths (DESIGN.md §6).
+"""MIL-F-8785C low-altitude Dryden turbulence intensities and scale lengths (docs/design.md §6).
 
 The standard's formulas are in feet: with h the altitude above ground [ft] and W₂₀ the wind
 speed at 20 ft (6.096 m),

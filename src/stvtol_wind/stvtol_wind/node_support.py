@@ -64,7 +64,7 @@ def odometry_position_velocity(
     """NED position [m] and NED velocity [m/s] of a ground-truth Odometry, or ``None`` when
     any field is NaN/Inf or the quaternion is not a unit quaternion.
 
-    twist.linear is the body (FRD) velocity (REP-105, DESIGN.md §3); it is rotated into NED
+    twist.linear is the body (FRD) velocity (REP-105, docs/design.md §3); it is rotated into NED
     with the orientation quaternion (body FRD → NED).
     """
     fields = _valid_odometry_fields(message)

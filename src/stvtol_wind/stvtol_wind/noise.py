@@ -1,4 +1,4 @@
-"""Per-run seeded Gaussian noise for batch cores (DESIGN.md §2 "Random generators").
+"""Per-run seeded Gaussian noise for batch cores (docs/design.md §2 "Random generators").
 
 Each batch row owns one ``numpy.random.Generator`` (``default_rng(seed_i)``) and consumes its
 own stream of standard normals in order, so row i of a batch produces exactly what the same

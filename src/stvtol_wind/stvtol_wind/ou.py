@@ -1,6 +1,6 @@
 """Ornstein–Uhlenbeck (first-order Gauss–Markov) processes, discretised exactly.
 
-Continuous model (DESIGN.md §6, lumped mode): η̇ = −η/T + σ√(2/T)·ξ with ξ unit white noise,
+Continuous model (docs/design.md §6, lumped mode): η̇ = −η/T + σ√(2/T)·ξ with ξ unit white noise,
 stationary variance σ², autocorrelation R(τ) = σ² exp(−|τ|/T). Exact discretisation over a
 step Δt (no Euler error, any Δt): η_{k+1} = a η_k + σ√(1 − a²) ξ_k with a = exp(−Δt/T).
 

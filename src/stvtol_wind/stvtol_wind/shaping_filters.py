@@ -1,4 +1,4 @@
-"""Dryden shaping filters (MIL-F-8785C, DESIGN.md §6) and their exact discretisation.
+"""Dryden shaping filters (MIL-F-8785C, docs/design.md §6) and their exact discretisation.
 
 Spectra (one-sided in temporal frequency ω [rad/s], ∫₀^∞ Φ dω = σ², airspeed V):
 

@@ -3,7 +3,7 @@
 ``numpy.matmul``/``einsum`` may pick different kernels (BLAS or not, different summation
 orders) for a stack of matrices and for a single one, which changes results in the last bit.
 These helpers accumulate the sum over the inner index in a fixed order with elementwise
-operations, so row i of a batch is bit-identical to the same inputs alone (DESIGN.md §2:
+operations, so row i of a batch is bit-identical to the same inputs alone (docs/design.md §2:
 run i of a batch equals that seed run alone). Meant for n ≤ 4.
 """
 

@@ -1,5 +1,5 @@
 """Physical Dryden wind: spectra (Welch) and variances against MIL-F-8785C theory, the
-first-order option's autocorrelation, frames, reproducibility (DESIGN.md §6)."""
+first-order option's autocorrelation, frames, reproducibility (docs/design.md §6)."""
 
 import numpy as np
 import pytest

@@ -1,5 +1,5 @@
 """Fan-array wind generator: the paper's profile, spatial sinusoid, YAML profiles, fan lag,
-jet decay, the 10 Hz command grid, start/stop, reproducibility (DESIGN.md §6)."""
+jet decay, the 10 Hz command grid, start/stop, reproducibility (docs/design.md §6)."""
 
 import math
 from pathlib import Path

@@ -1,4 +1,4 @@
-"""FAWG wall turned by an azimuth (crosswind scenarios, DESIGN.md §6 (3), issue 8).
+"""FAWG wall turned by an azimuth (crosswind scenarios, docs/design.md §6 (3), issue 8).
 
 Exact geometric checks: turning the wall by β about the vertical through the origin must
 rotate the whole flow field by β (equivariance), keep β = 0 bit-identical, and refuse a

@@ -1,5 +1,5 @@
 """Lumped Dryden (OU) disturbance: stationary variance, autocorrelation, exact discretisation,
-batch reproducibility, parameter validation (DESIGN.md §6 lumped mode)."""
+batch reproducibility, parameter validation (docs/design.md §6 lumped mode)."""
 
 import numpy as np
 import pytest
