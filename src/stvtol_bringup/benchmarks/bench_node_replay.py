@@ -15,7 +15,7 @@ measures those). The plant (the lockstep master, started by the graph's start ga
 recorder are left out; the plant's step has its own micro-benchmarks.
 
 Prints, per node, the messages fed per tick and the CPU [µs] per tick (best of ``--repeats``).
-The machine's own speed moves (README, *Speed*): compare figures of one run with each other.
+The machine's own speed moves (docs/performance.md): compare figures of one run with each other.
 
     .venv/bin/python src/stvtol_bringup/benchmarks/bench_node_replay.py [--seconds S]
 """

@@ -12,7 +12,7 @@ under the real graph's per-tick cost. The real graph then runs the same plan twi
 gives its per-tick CPU and wall time without start-up and shutdown.
 
 Prints per-tick CPU [ms] (all processes) and the real-time factor of both, and the messaging
-floor's share of the real graph's cost. The machine's own speed moves (README, *Speed*): the
+floor's share of the real graph's cost. The machine's own speed moves (docs/performance.md): the
 figures of one run are comparable with each other, not across runs.
 
     .venv/bin/python src/stvtol_bringup/benchmarks/bench_plumbing.py [--seconds S] [--scenario N]

@@ -4,7 +4,7 @@ Runs ``paper_fawg_hover`` (SSMC vs PID, 90 s in the fan-array wind) and ``paper_
 (the same ESMC fed by SCFO, LESOF and LESO under the lumped Dryden disturbance) with every node
 in its own process, exactly as ``ros2 run`` starts it, in lockstep, each process spinning
 rclpy's EventsExecutor (``--executor single`` for the SingleThreadedExecutor: same results,
-about 1.4× slower; see the README's benchmark figures), two graphs at a time (``--jobs``,
+about 1.4× slower; docs/performance.md), two graphs at a time (``--jobs``,
 each in a ROS domain of its own: the 2 cores have room beside one graph's serial tick chain,
 and lockstep bags do not depend on the load); records a bag per run under
 ``bags/``, writes the reports (Markdown, CSV tables, PNG figures) under ``bags/<experiment>/
@@ -24,7 +24,7 @@ from stvtol_bringup.experiments import EXPERIMENTS, run_experiments
 from stvtol_bringup.sim_cli import execute, restore_ctrl_c
 
 #: Graphs at once: the 2-core machine has idle time while one process graph's messages travel the
-#: tick chain; a third graph would only compete for the same cores (README, *Speed*).
+#: tick chain; a third graph would only compete for the same cores (docs/performance.md).
 DEFAULT_JOBS = 2
 
 #: The paper's figures (docs/reproduction.md maps each to what it measures): Table 4 hover

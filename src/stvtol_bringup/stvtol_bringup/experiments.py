@@ -19,7 +19,7 @@ the report (Markdown, CSV tables like the paper's Tables 2–4, PNG figures) to
 
 :func:`run_experiments` can run several graphs at once (``jobs``), each in a ROS domain of its
 own: lockstep results do not depend on the machine's load, and one process graph leaves part of
-the 2 cores idle while its messages travel the tick chain (see the README's *Speed*).
+the 2 cores idle while its messages travel the tick chain (docs/performance.md).
 """
 
 from __future__ import annotations
