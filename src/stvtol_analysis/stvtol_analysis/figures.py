@@ -1,9 +1,12 @@
 """PNG figures like the paper's Figures 5–9 and 11 (matplotlib, headless Agg backend).
 
-One representative run per label (its first seed) is drawn.
+One representative run per label (its first seed) is drawn. Each configuration keeps one colour
+in every figure (:func:`label_colours`); the true signal is black and drawn on top of the
+estimates, so an estimate that tracks it is seen around it, not over it.
 
 * fig5_states.png — true vs estimated θ, q, Z, w (Figure 5);
-* fig6_disturbances.png — true vs estimated d_q, d_w and their sliding-window RMSE (Figure 6);
+* fig6_disturbances.png — true vs estimated d_q, d_w over the run and in a zoomed window, the
+  estimation error d̂ − d and its sliding-window RMSE (Figure 6);
 * fig7_position.png — X and u vs reference (Figure 7);
 * fig8_pitch.png — θ and q vs reference (Figure 8);
 * fig9_altitude.png — Z and w vs reference (Figure 9);
@@ -29,6 +32,46 @@ NAMES = {"X": "X [m]", "u": "u [m/s]", "theta": "θ [rad]", "q": "q [rad/s]", "Z
          "w": "w [m/s]", "d_q": "d_q [rad/s²]", "d_w": "d_w [m/s²]"}
 
 
+#: Colours of the study's configurations, the same in every figure: the method under test warm
+#: (SCFO, SSMC), the baselines cool (LESO, PID), LESOF green. Other labels take the next unused
+#: colour of matplotlib's tab10 cycle in the order they appear.
+KNOWN_COLOURS = {"SCFO": "tab:red", "SSMC": "tab:red", "LESOF": "tab:green", "LESO": "tab:blue",
+                 "PID": "tab:blue"}
+TRUE_STYLE = {"color": "k", "lw": 1.3, "zorder": 5}
+#: Length of the zoomed window of Figure 6 [s] (a 20 s trace of a 200 Hz estimate is a blur).
+ZOOM_S = 2.0
+
+
+def label_colours(labels: Sequence[str]) -> dict[str, str]:
+    """A colour per label: the study's configurations their fixed colour, others in order."""
+    colours = {label: KNOWN_COLOURS[label] for label in labels if label in KNOWN_COLOURS}
+    spare = [f"tab:{name}" for name in ("orange", "purple", "brown", "pink", "olive", "cyan",
+                                         "gray", "red", "blue", "green")
+             if f"tab:{name}" not in colours.values()]
+    for label in labels:
+        if label not in colours:
+            colours[label] = spare.pop(0) if spare else "tab:gray"
+    return colours
+
+
+def zoom_window(t: np.ndarray, length_s: float = ZOOM_S) -> tuple[float, float]:
+    """The zoomed window of a trace: ``length_s`` centred on the middle of the finite times
+    (the whole trace when it is shorter)."""
+    finite = t[np.isfinite(t)]
+    if finite.size == 0:
+        return 0.0, length_s
+    start, end = float(finite[0]), float(finite[-1])
+    if end - start <= length_s:
+        return start, end
+    middle = 0.5 * (start + end)
+    return middle - 0.5 * length_s, middle + 0.5 * length_s
+
+
+def _rms(values: np.ndarray) -> float:
+    finite = values[np.isfinite(values)]
+    return float(np.sqrt(np.mean(finite**2))) if finite.size else 0.0
+
+
 def _save(fig: plt.Figure, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -39,9 +82,10 @@ def _save(fig: plt.Figure, path: Path) -> Path:
 def _tracking(runs: Sequence[RunSignals], keys: tuple[str, str], path: Path,
               title: str) -> Path:
     fig, axes = plt.subplots(len(keys), 1, figsize=(8, 5.5), sharex=True)
+    colours = label_colours([run.label for run in runs])
     for axis, key in zip(axes, keys, strict=True):
         for run in runs:
-            axis.plot(run.t, run.truth[key], lw=1.0, label=run.label)
+            axis.plot(run.t, run.truth[key], lw=1.0, color=colours[run.label], label=run.label)
         axis.plot(runs[0].t, runs[0].reference[key], "k--", lw=1.0,
                   label=f"reference ({runs[0].reference_source[key]})")
         axis.set_ylabel(NAMES[key])
@@ -58,10 +102,12 @@ def estimation_figure(runs: Sequence[RunSignals], path: Path) -> Path | None:
     if not runs:
         return None
     fig, axes = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
+    colours = label_colours([run.label for run in runs])
     for axis, key in zip(axes, ("theta", "q", "Z", "w"), strict=True):
-        axis.plot(runs[0].t, runs[0].truth[key], "k", lw=1.2, label="true")
         for run in runs:
-            axis.plot(run.t, run.estimate[key], lw=0.9, label=f"{run.label} estimate")
+            axis.plot(run.t, run.estimate[key], lw=0.9, color=colours[run.label],
+                      label=f"{run.label} estimate")
+        axis.plot(runs[0].t, runs[0].truth[key], label="true", **TRUE_STYLE)
         axis.set_ylabel(NAMES[key])
         axis.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
@@ -71,28 +117,52 @@ def estimation_figure(runs: Sequence[RunSignals], path: Path) -> Path | None:
 
 
 def disturbance_figure(runs: Sequence[RunSignals], path: Path, window_s: float) -> Path | None:
-    """Figure 6: disturbance estimates and sliding-window RMSE; None without estimates."""
+    """Figure 6, per channel (d_q, d_w): the true disturbance on top of every estimate over the
+    run (the zoomed window shaded), the same in the zoomed window, the estimation error d̂ − d,
+    and its sliding-window RMSE. None without estimates."""
     runs = [r for r in runs if r.estimated_disturbance and r.true_disturbance]
     if not runs:
         return None
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+    colours = label_colours([run.label for run in runs])
+    start, end = zoom_window(runs[0].t)
+    fig, axes = plt.subplots(4, 2, figsize=(11, 11))
     for column, key in enumerate(("d_q", "d_w")):
-        axes[0, column].plot(runs[0].t, runs[0].true_disturbance[key], "k", lw=1.2,
-                             label="true")
-        for run in runs:
-            axes[0, column].plot(run.t, run.estimated_disturbance[key], lw=0.9, label=run.label)
+        overview, zoom, error_axis, sliding_axis = axes[:, column]
+        t_true, true = runs[0].t, runs[0].true_disturbance[key]
+        inside = (t_true >= start) & (t_true <= end)
+        # The noisiest estimate first, so that the closer ones are drawn over it.
+        for run in sorted(runs, key=lambda r: -_rms(r.estimated_disturbance[key]
+                                                     - r.true_disturbance[key])):
+            colour = colours[run.label]
+            estimate = run.estimated_disturbance[key]
+            overview.plot(run.t, estimate, lw=0.8, alpha=0.8, color=colour, label=run.label)
+            shown = (run.t >= start) & (run.t <= end)
+            zoom.plot(run.t[shown], estimate[shown], lw=1.0, color=colour, label=run.label)
+            error = estimate - run.true_disturbance[key]
+            error_axis.plot(run.t, error, lw=0.7, alpha=0.8, color=colour, label=run.label)
             window = window_samples(run.t, window_s)
-            error = run.estimated_disturbance[key] - run.true_disturbance[key]
             sliding = sliding_rmse(error, window)
             if sliding.size:
-                axes[1, column].plot(run.t[window - 1:], sliding, lw=1.0, label=run.label)
-        axes[0, column].set_ylabel(NAMES[key])
-        axes[1, column].set_ylabel(f"sliding RMSE ({window_s:g} s) {NAMES[key]}")
-        axes[1, column].set_xlabel("t [s]")
-        for row in (0, 1):
-            axes[row, column].grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title("Disturbance estimates")
+                sliding_axis.plot(run.t[window - 1:], sliding, lw=1.0, color=colour,
+                                  label=run.label)
+        overview.plot(t_true, true, label="true", **TRUE_STYLE)
+        overview.axvspan(start, end, color="0.85", zorder=0)
+        zoom.plot(t_true[inside], true[inside], label="true", **TRUE_STYLE)
+        error_axis.axhline(0.0, **TRUE_STYLE)
+        overview.set_ylabel(NAMES[key])
+        zoom.set_ylabel(f"{NAMES[key]}, {start:.1f}–{end:.1f} s")
+        error_axis.set_ylabel(f"error d̂ − d, {NAMES[key].split()[-1]}")
+        sliding_axis.set_ylabel(f"sliding RMSE ({window_s:g} s)")
+        overview.set_title(f"{key}: true (black) and estimates" if column == 0 else key)
+        for axis in (overview, zoom, error_axis, sliding_axis):
+            axis.grid(alpha=0.3)
+            axis.set_xlabel("t [s]")
+    for axis in (axes[0, 0], axes[1, 0]):  # legend in the configurations' order, true last
+        handles, names = axis.get_legend_handles_labels()
+        order = sorted(range(len(names)), key=lambda i: ([r.label for r in runs] + ["true"])
+                       .index(names[i]))
+        axis.legend([handles[i] for i in order], [names[i] for i in order], fontsize=8,
+                    loc="best")
     return _save(fig, path)
 
 
@@ -102,14 +172,17 @@ def hover_figure(runs: Sequence[RunSignals], path: Path) -> Path | None:
     if not runs:
         return None
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    colours = label_colours([run.label for run in runs])
     for run in runs:
-        axes[0, 0].plot(run.t, np.degrees(run.truth["theta"]), lw=1.0, label=run.label)
-        axes[0, 1].plot(run.t, -run.truth["Z"], lw=1.0, label=run.label)
+        colour = colours[run.label]
+        axes[0, 0].plot(run.t, np.degrees(run.truth["theta"]), lw=1.0, color=colour,
+                        label=run.label)
+        axes[0, 1].plot(run.t, -run.truth["Z"], lw=1.0, color=colour, label=run.label)
         step = max(1, run.t.size // 150)
         axes[1, 0].scatter(run.position[::step, 0], -run.position[::step, 2], s=8, alpha=0.6,
-                           label=run.label)
+                           color=colour, label=run.label)
         distance = np.linalg.norm(run.position - run.target, axis=1)
-        axes[1, 1].plot(run.t, distance, lw=1.0, label=run.label)
+        axes[1, 1].plot(run.t, distance, lw=1.0, color=colour, label=run.label)
     target = runs[0].target
     finite = np.isfinite(target[:, 0])
     if np.any(finite):

@@ -74,3 +74,21 @@ def test_changes_are_said_in_words_lower_is_better():
     assert change_words(0.65, 0.42) == "−35.4 % (better)"
     assert change_words(2.0, 2.0) == "+0.0 % (same)"
     assert change_words(0.0, 1.0) == "—"
+
+
+def test_each_configuration_keeps_its_colour_in_every_figure():
+    from stvtol_analysis.figures import label_colours
+
+    observers = label_colours(["SCFO", "LESOF", "LESO"])
+    hover = label_colours(["PID", "SSMC"])
+    assert observers["SCFO"] == hover["SSMC"] and observers["LESO"] == hover["PID"]
+    assert len(set(observers.values())) == 3
+    mixed = label_colours(["PID", "ESMC+LESO", "other", "SSMC"])
+    assert len(set(mixed.values())) == 4 and mixed["SSMC"] == observers["SCFO"]
+
+
+def test_zoom_window_is_centred_and_no_longer_than_the_trace():
+    from stvtol_analysis.figures import zoom_window
+
+    assert zoom_window(np.linspace(0.0, 20.0, 4001), 2.0) == pytest.approx((9.0, 11.0))
+    assert zoom_window(np.linspace(0.0, 1.5, 301), 2.0) == pytest.approx((0.0, 1.5))
