@@ -1,7 +1,7 @@
 """A campaign's batch run of seed s agrees with the ROS graph's lockstep run of seed s (issue 9).
 
 The graph runs composed in lockstep for 3 s (tests/graph_helpers.py); the batch loop runs the
-same scenario, configuration and seed. Tolerance (README "Monte Carlo campaigns",
+same scenario, configuration and seed. Tolerance (src/stvtol_campaign/README.md,
 stvtol_campaign.replay): every state sample within 1e-6 SI and every docs/design.md §9 metric within
 1e-6·max(1, |value|) — round-off measures 1e-12 on states and ≤ 3e-9 on the disturbances.
 """
