@@ -225,15 +225,16 @@ def write_report(rows: Sequence[dict[str, Any]], grid: Sequence[str], metrics: S
         lines += ["## Paired comparisons on common seeds", "",
                   "Difference A − B per seed (negative: A lower, i.e. better for an error "
                   "metric), its mean with the 95 % t-interval, the same relative to B's mean, "
-                  "and the Wilcoxon signed-rank p-value.", "",
+                  "the Wilcoxon signed-rank p-value, and the verdict for an error metric: A better "
+                  "(worse) when the whole CI lies below (above) 0.", "",
                   "| A − B | context | metric | mean difference [95 % CI] | change [95 % CI] "
-                  "| p | pairs |", "|---|---|---|---|---|---|---|"]
+                  "| p | pairs | verdict |", "|---|---|---|---|---|---|---|---|"]
         for kind, context, metric, p in compared:
             lines.append(
                 f"| {kind} | {context} | {metric} [{metric_unit(metric)}] | {_fmt(p.mean)} "
                 f"[{_fmt(p.low)}, {_fmt(p.high)}] | {_fmt(p.percent, 3)} % "
                 f"[{_fmt(p.percent_low, 3)}, {_fmt(p.percent_high, 3)}] | {_fmt(p.p_value, 2)} "
-                f"| {p.n} |")
+                f"| {p.n} | {p.verdict} |")
         lines.append("")
     figures = [_distribution_figure(groups, grid, m, out / f"dist_{m}.png") for m in metrics]
     for parameter in grid:

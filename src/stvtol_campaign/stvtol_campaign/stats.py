@@ -47,6 +47,17 @@ class Paired:
     p_value: float
     n: int
 
+    @property
+    def verdict(self) -> str:
+        """A against B on an error metric (lower is better), by docs/reproduction.md §1's rule:
+        "better" when the whole 95 % CI of the difference lies below 0, "worse" when above,
+        "not distinguishable" otherwise (also when there is no interval)."""
+        if self.high < 0.0:
+            return "better"
+        if self.low > 0.0:
+            return "worse"
+        return "not distinguishable"
+
 
 def _t_halfwidth(std: float, n: int) -> float:
     if n < 2 or not math.isfinite(std):

@@ -57,4 +57,6 @@ def test_report_pairs_ssmc_against_pid_and_writes_figures(tmp_path):
     path = write_report(rows, ["omega_o"], ["hover_rmse", "track_theta"], tmp_path, "t")
     text = path.read_text()
     assert "SSMC − PID" in text and "| diverged |" in text
+    assert "| 5 | better |" in text  # hover_rmse: −0.25 on every pair, the CI below 0
+    assert p.verdict == "better"
     assert (tmp_path / "dist_hover_rmse.png").stat().st_size > 1000
