@@ -1,4 +1,4 @@
-# Paper §4.2 over seeds and LESOF's δ (DESIGN.md §10: report LESOF across δ): the same ESMC
+# Paper §4.2 over seeds and LESOF's δ (docs/design.md §10: report LESOF across δ): the same ESMC
 # fed by SCFO, LESO and LESOF, sine X target in lumped Dryden, 20 s, seeds 1–20.
 campaign: observers_delta
 description: "paper_observers: SCFO vs LESO vs LESOF across LESOF delta, 20 seeds"

@@ -14,7 +14,7 @@ controller:
     position_prefilter_omega: 4.0
     pitch_prefilter_omega: 15.0
     lateral_omega: 8.0
-    decoupling: diagonal    # ESMC inverts diag(B); full = DESIGN's B⁻¹
+    decoupling: diagonal    # ESMC inverts diag(B); full = B⁻¹ of docs/design.md §8
     actuator_model: true
     min_throttle: 0.05
     initial_setpoint: [0.0, 0.0, 0.0]

@@ -99,7 +99,7 @@ PARAMETERS = (
     ParamSpec("lateral_ki", 10.0, "Roll/yaw hold integral gain k_i [1/s³] (6-DOF).", 0.0,
               1000.0, read_only=True),
     ParamSpec("lateral_position_loop", True, "6-DOF: y loop → sideways tilt ψ_r (off: hold "
-              "ψ = 0, DESIGN §8 literally; the vehicle then drifts in a crosswind).",
+              "ψ = 0, docs/design.md §8 literally; the vehicle then drifts in a crosswind).",
               read_only=True),
     ParamSpec("k_y", 1.0, "Lateral position loop k_y [1/s²].", 0.0, 100.0, read_only=True),
     ParamSpec("k_v", 1.6, "Lateral position loop k_v [1/s].", 0.0, 100.0, read_only=True),

@@ -59,7 +59,7 @@ PARAMETERS = (
     ParamSpec("use_jacobians", True, "SCFO: embed J₁, J₂ (ablation switch)."),
     ParamSpec("use_rate_state", True, "SCFO: use the rate state x̂₄ (ablation switch)."),
     ParamSpec("actuator_model", True, "Feed the model the nominal servo/motor lag state instead "
-              "of the raw command (needed by the ESMC in wind; false = plain DESIGN §7)."),
+              "of the raw command (needed by the ESMC in wind; false = plain docs/design.md §7)."),
     ParamSpec("control_rate_hz", 200.0, "Tick rate [Hz] (Δt of the observer).", 1.0, 2000.0,
               read_only=True),
     ParamSpec("vehicle_file", "", "Vehicle YAML of the nominal model; empty = default.",

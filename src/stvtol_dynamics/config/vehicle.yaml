@@ -1,4 +1,4 @@
-# ST-VTOL vehicle parameters (DESIGN.md §5). Every entry: value, unit, and whether it comes from
+# ST-VTOL vehicle parameters (docs/design.md §5). Every entry: value, unit, and whether it comes from
 # the paper, from the φ-theory aerodynamic model (Lustosa 2019) or is assumed. The loader
 # refuses unknown or missing keys, wrong units and values outside the ranges in
 # stvtol_dynamics/parameters.py.
