@@ -28,7 +28,8 @@ class Commander(Node):
     """Answers each ground-truth tick with a command built by ``make_command(tick)``.
 
     ``make_command`` returns a JointState (stamped by this node with the tick's stamp), or None
-    to stay silent. Also answers a lumped-disturbance topic when ``lumped`` is given.
+    to stay silent. Also answers a lumped-disturbance topic when ``lumped`` is given: a
+    (d_u, d_w, d_q) triple for every tick, or a function of the tick returning one.
     """
 
     def __init__(self, context, make_command, lumped=None):
@@ -62,7 +63,8 @@ class Commander(Node):
         if self.lumped is not None:
             out = AccelStamped()
             out.header.stamp = message.header.stamp
-            out.accel.linear.x, out.accel.linear.z, out.accel.angular.y = self.lumped
+            sample = self.lumped(tick) if callable(self.lumped) else self.lumped
+            out.accel.linear.x, out.accel.linear.z, out.accel.angular.y = sample
             self.lumped_pub.publish(out)
         command = self.make_command(tick)
         if command is not None:
@@ -143,6 +145,31 @@ def test_injected_lumped_disturbance_appears_in_ground_truth(ros_context):
     np.testing.assert_allclose(measured[0], injected, atol=1e-9)
     np.testing.assert_allclose(measured, np.tile(injected, (50, 1)), rtol=0.02, atol=0.02)
     assert commander.last_odom.twist.twist.angular.y > 0.2  # d_q really acted
+
+
+def test_bad_wind_samples_are_rejected_the_last_valid_one_held_and_counted(ros_context):
+    first, second = (0.3, -0.4, 1.5), (0.2, -0.2, 0.5)  # d_u, d_w, d_q
+
+    def lumped(tick):
+        if tick == 5:
+            return (math.nan, 0.0, 0.0)  # non-finite
+        if tick == 8:
+            return (0.0, 0.0, 500.0)  # beyond max_lumped_disturbance (200)
+        return first if tick < 6 else second
+
+    plant = make_plant(ros_context, wind_lumped_topics=["/test/lumped"])
+    commander = Commander(ros_context, trim_command(plant), lumped=lumped)
+    finished = spin_pair(ros_context, plant, commander)
+    assert finished.status == 0  # the run survives the bad samples
+    assert commander.status_value("wind_rejected") == 2
+    measured = np.array([[d.accel.linear.x, d.accel.linear.z, d.accel.angular.y]
+                         for d in commander.disturbances])
+    assert np.all(np.isfinite(measured))
+    # Tick 5 holds tick 4's sample, tick 8 tick 7's (stated tolerance 0.02: the injection's own
+    # motion changes the aerodynamics a little, as in the test above).
+    np.testing.assert_allclose(measured[5], first, atol=0.02)
+    np.testing.assert_allclose(measured[8], second, atol=0.02)
+    np.testing.assert_allclose(measured[9], second, atol=0.02)
 
 
 def test_missing_command_ends_the_run_naming_topic_and_tick(ros_context):
