@@ -241,3 +241,59 @@ def load_run(path: str | Path) -> RunStreams:
     if not streams.has(GROUND_TRUTH):
         raise AnalysisInputError(bag, f"topic {GROUND_TRUTH} has no messages")
     return streams
+
+
+#: Message types :func:`read_series` can reduce to a :class:`Series`.
+SERIES_TYPES = frozenset({"nav_msgs/msg/Odometry", "geometry_msgs/msg/AccelStamped",
+                          "geometry_msgs/msg/PoseStamped"})
+
+
+def read_series(path: str | Path, topics: dict[str, str]) -> dict[str, Series]:
+    """Read the given topics (name → expected type, one of :data:`SERIES_TYPES`) of the bag at
+    ``path`` as stamp-sorted :class:`Series`, whatever their names (e.g. a replay's
+    ``/replay/<label>/observer/state``); a topic the bag lacks is left out of the result.
+
+    The same checks as :func:`load_run` (directory, MCAP integrity, types, decoding) raise
+    :class:`AnalysisInputError`; no ground truth is required.
+    """
+    for topic, msgtype in topics.items():
+        if msgtype not in SERIES_TYPES:
+            raise ValueError(f"{topic}: type {msgtype} is not one of {sorted(SERIES_TYPES)}")
+    bag = _check_directory(Path(path))
+    mcap_name = next(iter(sorted(bag.glob("*.mcap"))), bag)
+    for mcap_file in sorted(bag.glob("*.mcap")):
+        verify_mcap(mcap_file)
+    rows: dict[str, tuple[list[int], dict[str, list[list[float]]]]] = {}
+    try:
+        with Reader(bag) as reader:
+            for connection in reader.connections:
+                expected = topics.get(connection.topic)
+                if expected is not None and connection.msgtype != expected:
+                    raise AnalysisInputError(
+                        bag, f"topic {connection.topic} has type {connection.msgtype}, "
+                        f"expected {expected}")
+            wanted = [c for c in reader.connections if c.topic in topics]
+            for index, (connection, _, raw) in enumerate(reader.messages(connections=wanted)):
+                try:
+                    message = _TYPESTORE.deserialize_cdr(raw, connection.msgtype)
+                except Exception as error:  # noqa: BLE001 - any decode failure is bad input
+                    raise AnalysisInputError(
+                        mcap_name, f"message {index} on {connection.topic} does not decode as "
+                        f"{connection.msgtype} (corrupted data?): {error}") from None
+                stamp, values = _extract(connection.msgtype, message)
+                stamps, columns = rows.setdefault(connection.topic, ([], {}))
+                stamps.append(stamp)
+                for key, value in values.items():
+                    columns.setdefault(key, []).append(value)
+    except ReaderError as error:
+        raise AnalysisInputError(mcap_name, f"truncated or corrupted MCAP file ({error})") \
+            from None
+    except (OSError, ValueError, KeyError, IndexError) as error:
+        raise AnalysisInputError(mcap_name, f"unreadable bag ({type(error).__name__}: {error})") \
+            from None
+    series = {}
+    for topic, (stamps, columns) in rows.items():
+        order = np.argsort(np.asarray(stamps, dtype=np.int64), kind="stable")
+        series[topic] = Series(np.asarray(stamps, dtype=np.int64)[order],
+                               {k: np.asarray(v, dtype=float)[order] for k, v in columns.items()})
+    return series

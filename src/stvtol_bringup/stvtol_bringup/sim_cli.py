@@ -2,6 +2,7 @@
 
     stvtol-sim run <scenario> [--controller ssmc|pid] [--observer scfo|leso|lesof] [--seed N]
                               [--out DIR] [--composed] [--executor single|events] [--realtime]
+    stvtol-sim replay BAG [--observer scfo leso lesof] [--omega-o W …] [--out DIR]
     stvtol-sim list
 
 A run writes ``DIR`` (default ``bags/<scenario>/<controller>_<observer>_seed<N>``) holding
@@ -140,6 +141,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--realtime", action="store_true", help="wall-clock timing (not lockstep)")
     run.add_argument("--duration", type=float, help="override the scenario's duration [s]")
     commands.add_parser("list", help="list the built-in scenarios and experiments")
+    replay = commands.add_parser("replay", help="feed a recorded run's measurements into "
+                                 "observers in lockstep, record and score their estimates")
+    replay.add_argument("bag", type=Path, help="bag directory (or the run directory with bag/)")
+    replay.add_argument("--observer", nargs="+", choices=OBSERVERS,
+                        help="observers to run (default: scfo leso lesof)")
+    replay.add_argument("--omega-o", type=float, nargs="+", metavar="W",
+                        help="observer bandwidth [rad/s]: one for all or one per observer "
+                             "(default: the run's)")
+    replay.add_argument("--out", type=Path, help="output directory (default <run dir>/replay)")
     experiment = commands.add_parser("experiment", help="run a built-in experiment and report")
     experiment.add_argument("name", choices=sorted(EXPERIMENTS))
     experiment.add_argument("--seeds", type=int, nargs="+", help="default: the scenario's")
@@ -201,6 +211,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             labels = ", ".join(c.label for c in experiment.configurations)
             print(f"experiment {name:20s} {labels} on {experiment.scenario}")
         return 0
+    if args.command == "replay":
+        from stvtol_bringup.replay import replay_command
+
+        return replay_command(args)
     if args.command == "experiment":
         try:
             return run_experiment_command(args)
