@@ -16,6 +16,7 @@ from rosbags.rosbag2 import Reader
 
 from stvtol_bringup.bag_writer import BagWriter
 from stvtol_bringup.replay import ReplayError, plan_observers
+from stvtol_bringup.replay_report import reproduction
 from stvtol_bringup.sim_cli import main
 
 pytestmark = pytest.mark.ros
@@ -33,9 +34,10 @@ def recorded_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return run_dir
 
 
-def copy_bag(source: Path, target: Path, drop: tuple[str, ...]) -> Path:
+def copy_bag(source: Path, target: Path, drop: tuple[str, ...] = (), pad: str = "") -> Path:
     """A copy of bag ``source`` (raw, same log times and run info) without the topics that
-    start with any of ``drop``."""
+    start with any of ``drop``; the payloads of topic ``pad`` get two trailing zero bytes (the
+    alignment padding of a sample that crossed processes)."""
     metadata = yaml.safe_load((source / "metadata.yaml").read_text())
     custom = metadata["rosbag2_bagfile_information"].get("custom_data") or {}
     with Reader(source) as reader, BagWriter(target) as writer:
@@ -44,7 +46,8 @@ def copy_bag(source: Path, target: Path, drop: tuple[str, ...]) -> Path:
         kept = [c for c in reader.connections if not c.topic.startswith(drop)]
         channels = {c.id: writer.add_topic(c.topic, c.msgtype) for c in kept}
         for connection, timestamp, raw in reader.messages(connections=kept):
-            writer.write(channels[connection.id], timestamp, bytes(raw))
+            extra = b"\0\0" if connection.topic == pad else b""
+            writer.write(channels[connection.id], timestamp, bytes(raw) + extra)
     return target
 
 
@@ -82,6 +85,14 @@ def test_replay_reproduces_the_recorded_scfo_byte_for_byte(recorded_run, tmp_pat
     assert "reproduced exactly (byte-identical CDR)" in report
     assert "## Against the ground truth" in report and "| leso |" in report
     assert not list(tmp_path.glob(".replay.partial-*"))
+    # A run recorded one process per node carries DDS alignment padding: matched on content.
+    padded = copy_bag(recorded_run / "bag", tmp_path / "padded", pad="/stvtol/observer/status")
+    (observer,) = plan_observers(own, ["scfo"], None)
+    check = reproduction(padded, out / "bag", observer, 5_000_000)
+    assert check["status"]["identical"] == 0
+    assert check["status"]["same_content"] == check["status"]["recorded"] > 0
+    assert check["status"]["first_difference_tick"] is None
+    assert check["state"]["identical"] == 200
 
 
 def test_replay_of_a_bag_without_ground_truth_compares_the_observers(recorded_run, tmp_path):

@@ -12,8 +12,11 @@ the odometry the observer's schedule delivers at tick k (capture stamp t_{k−�
 waits until every observer has published its state and disturbance of tick k: each observer
 sees exactly what it saw in the recorded lockstep run, in the same order, so replaying a run
 through its own observer with its own parameters reproduces the recorded ``/stvtol/observer/*``
-payloads byte for byte (tested). A PID run does not close the loop through the observer, so
-its recorded estimates depend on the arrival order of the original run and need not match.
+payloads byte for byte (tested). A PID run does not close the loop through the observer, and
+a real-time run (``--realtime``: stamps on the tick grid, samples taken as they arrived) is
+replayed in lockstep all the same, so their recorded estimates depend on the arrival order of
+the original run and need not match. Stamps off the tick grid (a flight recorded by another
+stack) are refused.
 
 Each observer starts from the run's own observer parameters (``params/observer.yaml`` of the
 run directory — exactly what the node was started with — else the run info recorded in the

@@ -233,7 +233,9 @@ def write_report(directory: Path, source_bag: Path, inputs: ReplayInputs,
     disturbances = disturbance_comparison(estimates)
     sim_s = inputs.ticks * inputs.period_ns / 1e9
     metrics = {
-        "source_bag": str(source_bag), "ticks": inputs.ticks, "sim_time_s": sim_s,
+        "source_bag": str(source_bag),
+        "source_mode": "lockstep" if source_parameters.get("lockstep", True) else "realtime",
+        "ticks": inputs.ticks, "sim_time_s": sim_s,
         "wall_time_s": round(result.wall_time_s, 3),
         "observers": {o.label: {"kind": o.kind, "omega_o": o.parameters.get("omega_o", 20.0)}
                       for o in observers},
@@ -279,7 +281,10 @@ def _markdown(m: Mapping[str, Any]) -> list[str]:
     lines += [f"| {label} | {o['kind']} | {o['omega_o']:g} |"
               for label, o in m["observers"].items()]
     lines += ["", "## Reproduction of the recorded observer", ""]
-    if not m["reproduction"]:
+    if m["source_mode"] == "realtime":
+        lines.append("The run was recorded in real time: its observer took whichever samples "
+                     "had arrived, so a lockstep replay is not expected to reproduce it.")
+    elif not m["reproduction"]:
         lines.append("No replayed observer has the recorded observer's parameters.")
     for label, check in m["reproduction"].items():
         lines.append(f"`{label}` (the run's own parameters): {_verdict(check)}.")
