@@ -28,6 +28,8 @@
   <exec_depend>stvtol_control</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the foxglove node (live view): Foxglove WebSocket server -->
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-mcap-ros2-support-pip</test_depend>

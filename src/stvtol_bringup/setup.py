@@ -13,6 +13,7 @@ setup(
         (f"share/{package_name}", ["package.xml"]),
         (f"share/{package_name}/config", glob("config/*.yaml")),
         (f"share/{package_name}/scenarios", glob("scenarios/*.yaml")),
+        (f"share/{package_name}/foxglove", glob("foxglove/*.json")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -28,6 +29,7 @@ setup(
             "stvtol-bag = stvtol_bringup.bag_cli:main",
             "stvtol-sim = stvtol_bringup.sim_cli:main",
             "stvtol-demo = stvtol_bringup.demo:main",
+            "foxglove = stvtol_bringup.foxglove_bridge:main",
         ]
     },
 )

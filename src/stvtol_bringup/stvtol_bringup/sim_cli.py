@@ -2,6 +2,7 @@
 
     stvtol-sim run <scenario> [--controller ssmc|pid] [--observer scfo|leso|lesof] [--seed N]
                               [--out DIR] [--composed] [--executor single|events] [--realtime]
+                              [--foxglove [PORT]]
     stvtol-sim replay BAG [--observer scfo leso lesof] [--omega-o W …] [--out DIR]
     stvtol-sim list
 
@@ -24,6 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from stvtol_bringup.experiments import EXPERIMENTS, run_experiments
+from stvtol_bringup.foxglove_view import FoxgloveError
 from stvtol_bringup.launch import ComposedGraph, ProcessGraph, RunOutcome, supervise
 from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import (
@@ -57,6 +59,7 @@ def execute(
     domain_id: int | None = None,
     progress_position: int | None = None,
     stop: threading.Event | None = None,
+    foxglove_port: int | None = None,
 ) -> RunOutcome:
     """Run one planned graph in a ROS context of its own; returns the outcome.
 
@@ -65,6 +68,9 @@ def execute(
     several runs can go at once from threads, each in a domain of its own
     (:func:`stvtol_bringup.experiments.run_plans`); ``progress_position`` is then the row of
     the run's progress bar, and setting ``stop`` interrupts the run as Ctrl-C would.
+    ``foxglove_port``: also serve the live view there (0 = any free port), the ``foxglove``
+    node in a process of its own (log ``logs/foxglove.log``), started before the graph and
+    stopped after it; it cannot be started → FoxgloveError, nothing run.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if threading.current_thread() is threading.main_thread():
@@ -82,7 +88,15 @@ def execute(
     parameter_files = prepare_run_directory(plan, run_dir)
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
+    view = None
     try:
+        if foxglove_port is not None:
+            from stvtol_bringup.foxglove_view import ViewProcess
+
+            view = ViewProcess(foxglove_port, run_dir / "logs", domain_id)
+            if show_progress:
+                print(f"stvtol-sim: live view on ws://127.0.0.1:{view.port} (Foxglove: open "
+                      "connection → Foxglove WebSocket)", flush=True)
         if executor_kind == "events":
             from rclpy.experimental import EventsExecutor
 
@@ -113,6 +127,8 @@ def execute(
         runner.destroy_node()
         executor.shutdown()
     finally:
+        if view is not None:
+            view.stop()
         rclpy.shutdown(context=context)
         if reservation is not None:
             reservation.release()
@@ -140,6 +156,9 @@ def _parser() -> argparse.ArgumentParser:
                           "SingleThreadedExecutor or the experimental EventsExecutor (faster)")
     run.add_argument("--realtime", action="store_true", help="wall-clock timing (not lockstep)")
     run.add_argument("--duration", type=float, help="override the scenario's duration [s]")
+    run.add_argument("--foxglove", type=int, nargs="?", const=8765, metavar="PORT",
+                     help="serve the live view on ws://127.0.0.1:PORT (default 8765; 0 = any "
+                          "free port) for Foxglove: every topic, the scene, the shipped layout")
     commands.add_parser("list", help="list the built-in scenarios and experiments")
     replay = commands.add_parser("replay", help="feed a recorded run's measurements into "
                                  "observers in lockstep, record and score their estimates")
@@ -221,6 +240,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ScenarioError as error:
             print(f"error: {error}", file=sys.stderr)
             return 1
+    if args.foxglove is not None and not 0 <= args.foxglove <= 65535:
+        print(f"error: foxglove: port {args.foxglove} is not in 0..65535", file=sys.stderr)
+        return 1
     try:
         scenario = load_scenario(args.scenario)
         if args.duration:
@@ -238,8 +260,9 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{'composed' if args.composed else 'one process per node'}, "
           f"{'real time' if args.realtime else 'lockstep'}) → {run_dir}")
     try:
-        outcome = execute(plan, run_dir, args.composed, args.executor)
-    except ScenarioError as error:
+        outcome = execute(plan, run_dir, args.composed, args.executor,
+                          foxglove_port=args.foxglove)
+    except (ScenarioError, FoxgloveError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 1
     stream = sys.stdout if outcome.ok else sys.stderr
