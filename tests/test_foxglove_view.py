@@ -133,6 +133,7 @@ def test_the_view_serves_decodable_topics_and_leaves_the_recorded_payloads_alone
     assert odometry[-1].header.frame_id == "map_ned"
     assert abs(odometry[-1].pose.pose.position.z - (-1.0)) < 0.1  # hovering 1 m up
     assert len(commands[-1].name) == len(commands[-1].position) > 0
+    assert client.messages.get("/foxglove/scene")
     flight = [json.loads(data) for _, data in client.messages.get("/foxglove/flight", [])]
     assert flight and 60.0 < flight[-1]["pitch_deg"] < 120.0  # a tail-sitter hovers nose up
 
@@ -142,6 +143,14 @@ def test_the_view_serves_decodable_topics_and_leaves_the_recorded_payloads_alone
     assert len(first["/stvtol/ground_truth/odom"]) == round(DURATION_S * 200)
     for topic in first:
         assert first[topic] == second[topic], f"{topic} differs with the view on"
+
+    # What the client got is what the recorder got (up to Fast DDS's trailing alignment bytes).
+    recorded = set(payloads(tmp_path / "viewed" / "bag", canonical=True)[
+        "/stvtol/actuators/command"])
+    for _, data in client.messages["/stvtol/actuators/command"]:
+        canonical = bytes(TYPESTORE.serialize_cdr(TYPESTORE.deserialize_cdr(
+            data, "sensor_msgs/msg/JointState"), "sensor_msgs/msg/JointState"))
+        assert canonical in recorded
 
 
 def test_a_bad_port_is_refused_before_anything_runs(tmp_path, capsys):

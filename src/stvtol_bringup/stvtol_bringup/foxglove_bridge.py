@@ -22,8 +22,11 @@ without it (tested): it publishes nothing on ROS, it is no node of the run plan 
 wait for it), and it subscribes best effort and volatile, keep-last ``queue_depth``: a writer never
 keeps a sample or waits for an acknowledgement for it, a view that falls behind drops samples
 (the server too: ``message_backlog`` per client). ``/stvtol/run/info`` alone is taken reliable and
-transient local (``latched_qos``), one sample per run. Samples are forwarded only while a client
-subscribes to the channel; the scene and flight values are decoded only then.
+transient local (``latched_qos``), one sample per run. Every channel is advertised from the start
+(contract topics) or once the graph shows a publisher (others, polled every
+``discovery_period_s``), but a topic is subscribed on ROS only while a client subscribes to its
+channel, or to the scene or flight values it feeds (checked every 0.1 s): nobody watching, the
+node takes no samples at all.
 
 SIGINT/SIGTERM → the server is stopped and the process exits 0.
 """
@@ -64,6 +67,8 @@ from stvtol_common.qos import latched_qos
 HOST = "127.0.0.1"
 #: Most queued samples one callback takes from its subscription (as the recorder).
 DRAIN_LIMIT = 200
+#: How often the ROS subscriptions follow what the clients watch [s, wall].
+SUBSCRIBE_PERIOD_S = 0.1
 SCENE_TOPIC = "/foxglove/scene"
 TRANSFORMS_TOPIC = "/foxglove/transforms"
 FLIGHT_TOPIC = "/foxglove/flight"
@@ -102,12 +107,13 @@ SPECS = (
 
 @dataclass
 class ServedTopic:
-    """A subscription and the Foxglove channel it feeds."""
+    """A Foxglove channel and, while it is watched, the subscription that feeds it."""
 
     name: str
     msgtype: str
-    subscription: Subscription
+    message_class: type
     channel: foxglove.Channel
+    subscription: Subscription | None = None
     forwarded: int = 0
 
 
@@ -130,6 +136,7 @@ class FoxgloveBridge(StvtolNode):
         self.target_topic = normalise_topic(self.params["target_topic"])
         wind = self.params["wind_topic"].strip()
         self.wind_topic = normalise_topic(wind) if wind else ""
+        self._scene_inputs = {self.vehicle_topic, self.target_topic, self.wind_topic} - {""}
         self.wall: scene.WallBox | None = self._parameter_wall()
         self.definitions = MessageDefinitions()
         self.typestore = self.definitions.typestore
@@ -165,7 +172,10 @@ class FoxgloveBridge(StvtolNode):
                                                   self.discover, clock=steady)
         self._scene_timer = self.create_timer(1.0 / self.params["scene_rate_hz"],
                                               self.publish_scene, clock=steady)
+        self._subscribe_timer = self.create_timer(SUBSCRIBE_PERIOD_S, self.follow_clients,
+                                                  clock=steady)
         self.discover()
+        self.follow_clients()
         self.get_logger().info(f"serving ws://{HOST}:{self.port} (Foxglove WebSocket)")
 
     # -- parameters ---------------------------------------------------------------------------
@@ -199,12 +209,29 @@ class FoxgloveBridge(StvtolNode):
             topic, message_encoding="cdr", context=self.fox_context,
             schema=foxglove.Schema(name=msgtype, encoding="ros2msg",
                                    data=definition.text.encode("utf8")))
-        entry = ServedTopic(topic, msgtype, None, channel)  # type: ignore[arg-type]
-        qos = (latched_qos() if topic in LATCHED_TOPICS
-               else _best_effort(int(self.params["queue_depth"])))
-        entry.subscription = self.create_subscription(message_class, topic,
-                                                      self._make_callback(entry), qos, raw=True)
-        self.served[topic] = entry
+        self.served[topic] = ServedTopic(topic, msgtype, message_class, channel)
+
+    def _watched(self, entry: ServedTopic) -> bool:
+        """Whether ``entry``'s samples are needed now: a client subscribes to its channel, or
+        to the scene or flight values it feeds; the run info always (one latched sample)."""
+        if entry.name == RUN_INFO_TOPIC or entry.channel.has_sinks():
+            return True
+        return entry.name in self._scene_inputs and (self.scene_channel.has_sinks()
+                                                     or self.flight_channel.has_sinks())
+
+    def follow_clients(self) -> None:
+        """Subscribe to the topics the clients watch, unsubscribe from the others."""
+        for entry in self.served.values():
+            watched = self._watched(entry)
+            if watched and entry.subscription is None:
+                qos = (latched_qos() if entry.name in LATCHED_TOPICS
+                       else _best_effort(int(self.params["queue_depth"])))
+                entry.subscription = self.create_subscription(
+                    entry.message_class, entry.name, self._make_callback(entry), qos, raw=True)
+            elif not watched and entry.subscription is not None:
+                self.destroy_subscription(entry.subscription)
+                entry.subscription = None
+                self._latest.pop(entry.name, None)
 
     def discover(self) -> None:
         """Serve newly published wanted topics (the publishers' type; the first of several)."""
@@ -222,8 +249,7 @@ class FoxgloveBridge(StvtolNode):
 
     # -- data ---------------------------------------------------------------------------------
     def _make_callback(self, entry: ServedTopic) -> Callable[[bytes], None]:
-        keep = entry.name in (self.vehicle_topic, self.target_topic, self.wind_topic,
-                              RUN_INFO_TOPIC)
+        keep = entry.name in self._scene_inputs or entry.name == RUN_INFO_TOPIC
 
         def on_message(data: bytes) -> None:
             self._forward(entry, data, keep)
@@ -234,6 +260,8 @@ class FoxgloveBridge(StvtolNode):
     def _drain(self, entry: ServedTopic, keep: bool) -> None:
         """Take what else is queued on the subscription (≤ DRAIN_LIMIT) in one callback."""
         subscription = entry.subscription
+        if subscription is None:
+            return
         try:
             with subscription.handle:
                 for _ in range(DRAIN_LIMIT):
