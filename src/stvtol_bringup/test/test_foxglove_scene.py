@@ -17,6 +17,8 @@ from stvtol_bringup import foxglove_scene as scene
 from stvtol_bringup.contract import CONTRACT_TYPES
 from stvtol_bringup.foxglove_bridge import FLIGHT_TOPIC, SCENE_TOPIC, TRANSFORMS_TOPIC
 from stvtol_bringup.scenario import load_scenario, plan_run
+from stvtol_bringup.sim_cli import _parser
+from stvtol_bringup.sim_cli import main as sim_main
 from stvtol_common.frames import pitch_to_quaternion
 from stvtol_common.resources import package_file
 from stvtol_wind.fawg_geometry import FanArrayGeometry
@@ -133,13 +135,24 @@ def test_the_node_refuses_bad_parameters_by_name(parameter, message):
 
 
 @pytest.mark.ros
-def test_the_node_names_a_port_in_use():
+def test_a_port_in_use_is_named_and_nothing_runs(tmp_path, capsys):
+    """``stvtol-sim run --foxglove PORT`` with PORT taken: the node's reason, exit 1."""
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        result = _run_node(f"port:={port}")
-    assert result.returncode == 1
-    assert result.stderr.strip() == (f"error: foxglove: cannot serve on 127.0.0.1:{port}: "
-                                     "Failed to bind port: Address already in use (os error 98)")
-    assert "Traceback" not in result.stderr + result.stdout
+        status = sim_main(["run", "paper_fawg_hover", "--foxglove", str(port),
+                           "--out", str(tmp_path / "run")])
+    assert status == 1
+    err = capsys.readouterr().err
+    assert err.strip().splitlines()[-1] == (
+        f"error: foxglove: cannot serve on 127.0.0.1:{port}: "
+        "Failed to bind port: Address already in use (os error 98)")
+    assert "Traceback" not in err
+    assert not (tmp_path / "run" / "bag").exists()  # no node of the graph was started
+
+
+def test_foxglove_port_defaults_to_8765_and_is_off_unless_asked():
+    assert _parser().parse_args(["run", "s"]).foxglove is None
+    assert _parser().parse_args(["run", "s", "--foxglove"]).foxglove == 8765
+    assert _parser().parse_args(["run", "s", "--foxglove", "0"]).foxglove == 0
