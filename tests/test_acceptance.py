@@ -18,23 +18,29 @@ from __future__ import annotations
 
 import pytest
 
-from stvtol_campaign.loop import run_batch
 from stvtol_campaign.metrics import batch_metrics
-from stvtol_campaign.planning import setup_for
+from stvtol_campaign.parallel import BatchJob, run_batches
 from stvtol_campaign.stats import paired
 
-pytestmark = [pytest.mark.slow]
+#: Whole-run fixtures: minutes of CPU each on a 2-core machine (the suite default is 300 s).
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
 SEEDS = tuple(range(101, 111))
 #: The FAWG hover's seed-to-seed spread is < 0.01 % of its differences: five seeds suffice.
 FAWG_SEEDS = SEEDS[:5]
 
 
-def _by_seed(scenario: str, controller: str, observer: str,
-             seeds: tuple[int, ...] = SEEDS) -> dict[int, dict[str, float]]:
-    traces = run_batch(setup_for(scenario, controller, observer, {}), seeds)
-    assert all(reason is None for reason in traces.reason), traces.reason
-    rows = batch_metrics(traces, t_start_s=0.0, window_s=1.0)
-    return dict(zip(seeds, rows, strict=True))
+def _by_seed(scenario: str, configurations: list[tuple[str, str]],
+             seeds: tuple[int, ...] = SEEDS) -> dict[str, dict[int, dict[str, float]]]:
+    """Per configuration (controller, observer), every seed's metrics; the configurations fly
+    side by side (one process each)."""
+    jobs = [BatchJob(scenario, c, o, seeds) for c, o in configurations]
+    runs = {}
+    for (controller, observer), traces in zip(configurations, run_batches(jobs), strict=True):
+        assert all(reason is None for reason in traces.reason), traces.reason
+        rows = batch_metrics(traces, t_start_s=0.0, window_s=1.0)
+        runs[observer if scenario == "paper_observers" else controller] = dict(
+            zip(seeds, rows, strict=True))
+    return runs
 
 
 def _change(runs: dict, candidate: str, baseline: str, metric: str) -> float:
@@ -49,12 +55,12 @@ def _change(runs: dict, candidate: str, baseline: str, metric: str) -> float:
 
 @pytest.fixture(scope="module")
 def observers():
-    return {o: _by_seed("paper_observers", "ssmc", o) for o in ("scfo", "lesof", "leso")}
+    return _by_seed("paper_observers", [("ssmc", o) for o in ("scfo", "lesof", "leso")])
 
 
 @pytest.fixture(scope="module")
 def fawg():
-    return {c: _by_seed("paper_fawg_hover", c, "scfo", FAWG_SEEDS) for c in ("ssmc", "pid")}
+    return _by_seed("paper_fawg_hover", [(c, "scfo") for c in ("ssmc", "pid")], FAWG_SEEDS)
 
 
 # -- Table 2: state estimation, SCFO < LESOF < LESO -----------------------------------------

@@ -11,7 +11,7 @@ the last ``window_s`` seconds of the hold (the level has then been held for 5 s)
 Requirement (docs/envelope.md): Δθ ≤ 1° and Δz ≤ 1 cm at every level, for both laws; a run that
 stops early (diverged, hit the wind wall) fails every level it did not finish. It runs on the
 batch engine (:func:`stvtol_campaign.loop.run_batch`), the loop a campaign runs and the graph
-replays.
+replays; the laws fly side by side, one process each.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from stvtol_campaign.loop import STATES, BatchTraces, run_batch
+from stvtol_campaign.loop import STATES, BatchTraces
+from stvtol_campaign.parallel import BatchJob, run_batches
 from stvtol_campaign.planning import setup_for
 from stvtol_wind.fawg_profile import RAMP, Profile, load_profile
 
@@ -134,22 +135,24 @@ def steady_wind_check(controllers: Sequence[str] = ("ssmc", "pid"),
                       seeds: Sequence[int] = (1,), observer: str = "scfo",
                       scenario: str = SCENARIO, show_progress: bool = False,
                       ) -> tuple[list[LevelResult], dict[str, BatchTraces]]:
-    """Fly ``scenario`` with each controller on ``seeds`` (one batch per controller) and
-    measure every held level; also returns each controller's traces."""
+    """Fly ``scenario`` with each controller on ``seeds`` (one batch per controller, the
+    controllers side by side: :func:`stvtol_campaign.parallel.run_batches`) and measure every
+    held level; also returns each controller's traces."""
+    controllers = list(controllers)
+    jobs = [BatchJob(scenario, c, observer, tuple(int(s) for s in seeds)) for c in controllers]
+    with tqdm(total=len(jobs), unit="law", disable=not show_progress,
+              desc="steady wind") as bar:
+        traces = run_batches(jobs, done=lambda _job: bar.update(1))
     results: list[LevelResult] = []
     traces_of: dict[str, BatchTraces] = {}
-    setups = {c: setup_for(scenario, c, observer, {}) for c in controllers}
-    total = sum(round(s.duration_s * s.control_rate_hz) * len(seeds) for s in setups.values())
-    with tqdm(total=total, unit="run-tick", unit_scale=True, disable=not show_progress,
-              desc="steady wind") as bar:
-        for controller, setup in setups.items():
-            (fawg_source,) = [s for s in setup.winds if s.kind == "fawg"]
-            levels = held_levels(load_profile(str(fawg_source.values["profile"])))
-            levels = [lv for lv in levels if lv.end_s <= setup.duration_s + 1e-9]
-            winds = hover_point_wind(dict(fawg_source.values), levels, setup.setpoint.at(0.0))
-            traces = run_batch(setup, seeds, progress=bar.update)
-            traces_of[controller] = traces
-            results += level_results(traces, controller, seeds, levels, winds)
+    for controller, trace in zip(controllers, traces, strict=True):
+        setup = setup_for(scenario, controller, observer, {})
+        (fawg_source,) = [s for s in setup.winds if s.kind == "fawg"]
+        levels = held_levels(load_profile(str(fawg_source.values["profile"])))
+        levels = [lv for lv in levels if lv.end_s <= setup.duration_s + 1e-9]
+        winds = hover_point_wind(dict(fawg_source.values), levels, setup.setpoint.at(0.0))
+        traces_of[controller] = trace
+        results += level_results(trace, controller, seeds, levels, winds)
     return results, traces_of
 
 

@@ -57,6 +57,7 @@ def test_level_results_measure_the_window_and_fail_a_stopped_run():
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)  # two 80 s runs: minutes of CPU on a 2-core machine
 def test_both_laws_hold_a_still_hover_at_every_steady_level():
     results, _ = steady_wind_check(("ssmc", "pid"), seeds=(3,))
     assert len(results) == 16
