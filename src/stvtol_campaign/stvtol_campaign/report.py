@@ -24,6 +24,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from stvtol_analysis.figures import label_colours  # noqa: E402
 from stvtol_campaign.shards import (  # noqa: E402
     STATUS_DIVERGED,
     STATUS_FAILED,
@@ -66,6 +67,16 @@ def _label(key: tuple, grid: Sequence[str]) -> str:
     scenario, controller, observer, *values = key
     extra = " ".join(f"{g}={v:g}" for g, v in zip(grid, values, strict=True))
     return f"{scenario} {controller}/{observer}" + (f" {extra}" if extra else "")
+
+
+def method_label(key: tuple, groups: dict[tuple, Any]) -> str:
+    """The configuration's name in the study's terms, for its colour (the same in every figure,
+    ``stvtol_analysis.figures.KNOWN_COLOURS``): the observer (SCFO, LESOF, LESO) when the
+    campaign compares observers, else the law (SSMC, PID)."""
+    _, controller, observer, *_ = key
+    if len({k[2] for k in groups}) > 1:
+        return str(observer).upper()
+    return str(controller).upper()
 
 
 def group_rows(rows: Sequence[dict[str, Any]], grid: Sequence[str]) -> dict[tuple, list[dict]]:
@@ -117,7 +128,13 @@ def _distribution_figure(groups: dict[tuple, list[dict]], grid: Sequence[str], m
     data = [[r[metric] for r in g if r["status"] == STATUS_OK and math.isfinite(r[metric])]
             for g in groups.values()]
     fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(labels) + 2.0), 4.2))
-    ax.boxplot([d if d else [math.nan] for d in data], showmeans=True)
+    boxes = ax.boxplot([d if d else [math.nan] for d in data], showmeans=True,
+                       patch_artist=True)
+    methods = [method_label(k, groups) for k in groups]
+    colours = label_colours(list(dict.fromkeys(methods)))
+    for box, method in zip(boxes["boxes"], methods, strict=True):
+        box.set_facecolor(colours[method])
+        box.set_alpha(0.45)
     ax.set_xticks(range(1, len(labels) + 1), labels, rotation=30, ha="right", fontsize=7)
     ax.set_ylabel(f"{metric} [{metric_unit(metric)}]")
     ax.set_title(f"{metric} per configuration (ok runs; triangle = mean)")

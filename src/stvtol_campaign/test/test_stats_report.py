@@ -60,3 +60,15 @@ def test_report_pairs_ssmc_against_pid_and_writes_figures(tmp_path):
     assert "| 5 | better |" in text  # hover_rmse: −0.25 on every pair, the CI below 0
     assert p.verdict == "better"
     assert (tmp_path / "dist_hover_rmse.png").stat().st_size > 1000
+
+
+def test_configurations_take_the_study_colours_in_the_distribution_figures():
+    from stvtol_analysis.figures import KNOWN_COLOURS
+    from stvtol_campaign.report import group_rows, method_label
+
+    groups = group_rows(_rows(), ["omega_o"])
+    assert [method_label(k, groups) for k in groups] == ["SSMC", "PID"]
+    observers = {("s", "ssmc", o, 20.0): [] for o in ("scfo", "lesof", "leso")}
+    labels = [method_label(k, observers) for k in observers]
+    assert labels == ["SCFO", "LESOF", "LESO"]
+    assert len({KNOWN_COLOURS[label] for label in labels}) == 3
