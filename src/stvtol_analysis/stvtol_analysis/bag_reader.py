@@ -9,6 +9,7 @@ wrong type, a bag without stvtol ground truth — raise :class:`AnalysisInputErr
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -177,14 +178,55 @@ def _read_outcome(streams: RunStreams, message: Any) -> None:
                                       else str(status.message))
 
 
-def load_run(path: str | Path) -> RunStreams:
-    """Read the analysis topics of the bag at ``path``; raises AnalysisInputError."""
+Rows = dict[str, tuple[list[int], dict[str, list[list[float]]]]]
+
+
+def _open_checked(path: str | Path) -> tuple[Path, Path]:
+    """The bag directory, checked, with every MCAP file verified; and the file named in errors."""
     bag = _check_directory(Path(path))
     mcap_name = next(iter(sorted(bag.glob("*.mcap"))), bag)
     for mcap_file in sorted(bag.glob("*.mcap")):
         verify_mcap(mcap_file)
+    return bag, mcap_name
+
+
+def _decoded(reader: Reader, wanted: list[Any], mcap_name: Path) -> Iterator[tuple[Any, Any]]:
+    """(connection, message) of every message on ``wanted``; a payload that does not decode
+    raises :class:`AnalysisInputError` naming its index and topic."""
+    for index, (connection, _, raw) in enumerate(reader.messages(connections=wanted)):
+        try:
+            message = _TYPESTORE.deserialize_cdr(raw, connection.msgtype)
+        except Exception as error:  # noqa: BLE001 - any decode failure is bad input
+            raise AnalysisInputError(
+                mcap_name, f"message {index} on {connection.topic} does not decode as "
+                f"{connection.msgtype} (corrupted data?): {error}") from None
+        yield connection, message
+
+
+def _append(rows: Rows, topic: str, msgtype: str, message: Any) -> None:
+    """Add one message's stamp and values to ``rows[topic]``."""
+    stamp, values = _extract(msgtype, message)
+    stamps, columns = rows.setdefault(topic, ([], {}))
+    stamps.append(stamp)
+    for key, value in values.items():
+        columns.setdefault(key, []).append(value)
+
+
+def _sorted_series(rows: Rows) -> dict[str, Series]:
+    """Each topic's rows as a :class:`Series` in stamp order (stable)."""
+    series = {}
+    for topic, (stamps, columns) in rows.items():
+        order = np.argsort(np.asarray(stamps, dtype=np.int64), kind="stable")
+        series[topic] = Series(np.asarray(stamps, dtype=np.int64)[order],
+                               {k: np.asarray(v, dtype=float)[order] for k, v in columns.items()})
+    return series
+
+
+def load_run(path: str | Path) -> RunStreams:
+    """Read the analysis topics of the bag at ``path``; raises AnalysisInputError."""
+    bag, mcap_name = _open_checked(path)
     streams = RunStreams(bag)
-    rows: dict[str, tuple[list[int], dict[str, list[list[float]]]]] = {}
+    rows: Rows = {}
     try:
         with Reader(bag) as reader:
             topics = {c.topic: c.msgtype for c in reader.connections}
@@ -201,24 +243,13 @@ def load_run(path: str | Path) -> RunStreams:
                     raise AnalysisInputError(
                         bag, f"topic {topic} has type {msgtype}, expected {expected}")
             wanted = [c for c in reader.connections if c.topic in EXPECTED_TYPES]
-            for index, (connection, _, raw) in enumerate(reader.messages(connections=wanted)):
-                try:
-                    message = _TYPESTORE.deserialize_cdr(raw, connection.msgtype)
-                except Exception as error:  # noqa: BLE001 - any decode failure is bad input
-                    raise AnalysisInputError(
-                        mcap_name, f"message {index} on {connection.topic} does not decode as "
-                        f"{connection.msgtype} (corrupted data?): {error}") from None
+            for connection, message in _decoded(reader, wanted, mcap_name):
                 if connection.topic == RUN_INFO:
                     streams.run_info_text = str(message.data)
-                    continue
-                if connection.topic == PLANT_STATUS:
+                elif connection.topic == PLANT_STATUS:
                     _read_outcome(streams, message)
-                    continue
-                stamp, values = _extract(connection.msgtype, message)
-                stamps, columns = rows.setdefault(connection.topic, ([], {}))
-                stamps.append(stamp)
-                for key, value in values.items():
-                    columns.setdefault(key, []).append(value)
+                else:
+                    _append(rows, connection.topic, connection.msgtype, message)
     except ReaderError as error:
         raise AnalysisInputError(
             mcap_name, f"truncated or corrupted MCAP file ({error}); if the recorder was "
@@ -226,12 +257,7 @@ def load_run(path: str | Path) -> RunStreams:
     except (OSError, ValueError, KeyError, IndexError) as error:
         raise AnalysisInputError(mcap_name, f"unreadable bag ({type(error).__name__}: {error})") \
             from None
-    for topic, (stamps, columns) in rows.items():
-        order = np.argsort(np.asarray(stamps, dtype=np.int64), kind="stable")
-        streams.series[topic] = Series(
-            np.asarray(stamps, dtype=np.int64)[order],
-            {k: np.asarray(v, dtype=float)[order] for k, v in columns.items()},
-        )
+    streams.series.update(_sorted_series(rows))
     if streams.run_info_text:
         try:
             loaded = yaml.safe_load(streams.run_info_text)
@@ -259,11 +285,8 @@ def read_series(path: str | Path, topics: dict[str, str]) -> dict[str, Series]:
     for topic, msgtype in topics.items():
         if msgtype not in SERIES_TYPES:
             raise ValueError(f"{topic}: type {msgtype} is not one of {sorted(SERIES_TYPES)}")
-    bag = _check_directory(Path(path))
-    mcap_name = next(iter(sorted(bag.glob("*.mcap"))), bag)
-    for mcap_file in sorted(bag.glob("*.mcap")):
-        verify_mcap(mcap_file)
-    rows: dict[str, tuple[list[int], dict[str, list[list[float]]]]] = {}
+    bag, mcap_name = _open_checked(path)
+    rows: Rows = {}
     try:
         with Reader(bag) as reader:
             for connection in reader.connections:
@@ -273,27 +296,12 @@ def read_series(path: str | Path, topics: dict[str, str]) -> dict[str, Series]:
                         bag, f"topic {connection.topic} has type {connection.msgtype}, "
                         f"expected {expected}")
             wanted = [c for c in reader.connections if c.topic in topics]
-            for index, (connection, _, raw) in enumerate(reader.messages(connections=wanted)):
-                try:
-                    message = _TYPESTORE.deserialize_cdr(raw, connection.msgtype)
-                except Exception as error:  # noqa: BLE001 - any decode failure is bad input
-                    raise AnalysisInputError(
-                        mcap_name, f"message {index} on {connection.topic} does not decode as "
-                        f"{connection.msgtype} (corrupted data?): {error}") from None
-                stamp, values = _extract(connection.msgtype, message)
-                stamps, columns = rows.setdefault(connection.topic, ([], {}))
-                stamps.append(stamp)
-                for key, value in values.items():
-                    columns.setdefault(key, []).append(value)
+            for connection, message in _decoded(reader, wanted, mcap_name):
+                _append(rows, connection.topic, connection.msgtype, message)
     except ReaderError as error:
         raise AnalysisInputError(mcap_name, f"truncated or corrupted MCAP file ({error})") \
             from None
     except (OSError, ValueError, KeyError, IndexError) as error:
         raise AnalysisInputError(mcap_name, f"unreadable bag ({type(error).__name__}: {error})") \
             from None
-    series = {}
-    for topic, (stamps, columns) in rows.items():
-        order = np.argsort(np.asarray(stamps, dtype=np.int64), kind="stable")
-        series[topic] = Series(np.asarray(stamps, dtype=np.int64)[order],
-                               {k: np.asarray(v, dtype=float)[order] for k, v in columns.items()})
-    return series
+    return _sorted_series(rows)
