@@ -60,6 +60,13 @@ def wanted(topic: str, topics: Iterable[str], prefixes: Iterable[str]) -> bool:
     return topic in set(topics) or any(under_prefix(topic, p) for p in prefixes)
 
 
+def selection(topics: Iterable[str], prefixes: Iterable[str]) -> tuple[list[str], list[str]]:
+    """A node's ``topics`` and ``prefixes`` parameters without empty entries, topics normalised
+    (what :func:`wanted` is given)."""
+    return ([normalise_topic(t) for t in topics if t.strip()],
+            [p for p in prefixes if p.strip()])
+
+
 def parse_remappings(entries: Iterable[str]) -> dict[str, str]:
     """``["/a:=/b", …]`` → ``{"/a": "/b"}``; raises ``ValueError`` naming a malformed entry."""
     mapping: dict[str, str] = {}

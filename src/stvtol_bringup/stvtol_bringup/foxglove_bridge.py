@@ -43,7 +43,6 @@ from typing import Any
 
 import foxglove
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidHandle
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
@@ -54,8 +53,10 @@ from stvtol_bringup.contract import (
     LATCHED_TOPICS,
     RUN_INFO_TOPIC,
     normalise_topic,
+    selection,
     wanted,
 )
+from stvtol_bringup.drain import drain
 from stvtol_bringup.msgdefs import MessageDefinitions, UnknownMessageType
 from stvtol_bringup.ros_types import import_message_type
 from stvtol_common.entry import EXIT_INTERRUPTED, EXIT_OK, run_node
@@ -130,8 +131,8 @@ class FoxgloveBridge(StvtolNode):
         super().__init__("foxglove", **kwargs)
         self.params = declare(self, SPECS)
         attach_validator(self, SPECS)
-        self.topic_list = [normalise_topic(t) for t in self.params["topics"] if t.strip()]
-        self.prefix_list = [p for p in self.params["prefixes"] if p.strip()]
+        self.topic_list, self.prefix_list = selection(self.params["topics"],
+                                                      self.params["prefixes"])
         self.vehicle_topic = normalise_topic(self.params["vehicle_topic"])
         self.target_topic = normalise_topic(self.params["target_topic"])
         wind = self.params["wind_topic"].strip()
@@ -251,26 +252,15 @@ class FoxgloveBridge(StvtolNode):
     def _make_callback(self, entry: ServedTopic) -> Callable[[bytes], None]:
         keep = entry.name in self._scene_inputs or entry.name == RUN_INFO_TOPIC
 
-        def on_message(data: bytes) -> None:
+        def forward(data: bytes) -> None:
             self._forward(entry, data, keep)
-            self._drain(entry, keep)
+
+        def on_message(data: bytes) -> None:
+            forward(data)
+            if entry.subscription is not None:
+                drain(entry.subscription, forward, DRAIN_LIMIT)
 
         return on_message
-
-    def _drain(self, entry: ServedTopic, keep: bool) -> None:
-        """Take what else is queued on the subscription (≤ DRAIN_LIMIT) in one callback."""
-        subscription = entry.subscription
-        if subscription is None:
-            return
-        try:
-            with subscription.handle:
-                for _ in range(DRAIN_LIMIT):
-                    taken = subscription.handle.take_message(subscription.msg_type, True)
-                    if taken is None:
-                        return
-                    self._forward(entry, taken[0], keep)
-        except InvalidHandle:
-            return
 
     def _forward(self, entry: ServedTopic, data: bytes, keep: bool) -> None:
         if entry.channel.has_sinks():

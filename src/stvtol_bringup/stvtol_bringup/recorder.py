@@ -24,7 +24,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidHandle
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
@@ -34,9 +33,10 @@ from stvtol_bringup.contract import (
     DEFAULT_PREFIXES,
     LATCHED_TOPICS,
     RUN_INFO_TOPIC,
-    normalise_topic,
+    selection,
     wanted,
 )
+from stvtol_bringup.drain import drain
 from stvtol_bringup.msgdefs import MessageDefinitions, UnknownMessageType
 from stvtol_bringup.ros_types import import_message_type
 from stvtol_common.entry import EXIT_INTERRUPTED, EXIT_OK, run_node
@@ -44,7 +44,7 @@ from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
 from stvtol_common.qos import LOCKSTEP_DEPTH, latched_qos, lockstep_qos
 
-#: Most queued samples one callback takes from its subscription (see Recorder._drain).
+#: Most queued samples one callback takes from its subscription (:mod:`stvtol_bringup.drain`).
 DRAIN_LIMIT = 500
 
 SPECS = (
@@ -99,8 +99,8 @@ class Recorder(StvtolNode):
         super().__init__("recorder", **kwargs)
         self.params = declare(self, SPECS)
         attach_validator(self, SPECS)
-        self.topic_list = [normalise_topic(t) for t in self.params["topics"] if t.strip()]
-        self.prefix_list = [p for p in self.params["prefixes"] if p.strip()]
+        self.topic_list, self.prefix_list = selection(self.params["topics"],
+                                                      self.params["prefixes"])
         output = self.params["output"].strip()
         directory = Path(output) if output else default_output_dir()
         try:
@@ -188,9 +188,12 @@ class Recorder(StvtolNode):
         self.recorded[topic] = entry
 
     def _make_callback(self, entry: RecordedTopic) -> Callable[[bytes], None]:
-        def on_message(data: bytes) -> None:
+        def record(data: bytes) -> None:
             self._record(entry, data)
-            self._drain(entry)
+
+        def on_message(data: bytes) -> None:
+            record(data)
+            drain(entry.subscription, record, DRAIN_LIMIT)
 
         return on_message
 
@@ -256,25 +259,6 @@ class Recorder(StvtolNode):
                 )
             )
         return profiles
-
-    def _drain(self, entry: RecordedTopic) -> None:
-        """Take what else is queued on this subscription (≤ ``DRAIN_LIMIT``) in one callback.
-
-        The executor's per-callback cost (wait-set rebuild) dominates under a burst; taking the
-        queued samples directly from the subscription handle, the way the executor itself does,
-        lifts the sustained rate well above 10 000 msg/s. Bounded so other topics and the flush
-        timer still get their turn.
-        """
-        subscription = entry.subscription
-        try:
-            with subscription.handle:
-                for _ in range(DRAIN_LIMIT):
-                    taken = subscription.handle.take_message(subscription.msg_type, True)
-                    if taken is None:
-                        return
-                    self._record(entry, taken[0])
-        except InvalidHandle:
-            return
 
     def _record(self, entry: RecordedTopic, data: bytes) -> None:
         if self.writer.closed:
