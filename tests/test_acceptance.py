@@ -20,6 +20,7 @@ import pytest
 
 from stvtol_campaign.metrics import batch_metrics
 from stvtol_campaign.parallel import BatchJob, run_batches
+from stvtol_campaign.planning import setup_for
 from stvtol_campaign.stats import paired
 
 #: Whole-run fixtures: minutes of CPU each on a 2-core machine (the suite default is 300 s).
@@ -29,17 +30,16 @@ SEEDS = tuple(range(101, 111))
 FAWG_SEEDS = SEEDS[:5]
 
 
-def _by_seed(scenario: str, configurations: list[tuple[str, str]],
+def _by_seed(scenario: str, configurations: dict[str, tuple[str, str]],
              seeds: tuple[int, ...] = SEEDS) -> dict[str, dict[int, dict[str, float]]]:
-    """Per configuration (controller, observer), every seed's metrics; the configurations fly
+    """Per label, every seed's metrics of its (controller, observer); the configurations fly
     side by side (one process each)."""
-    jobs = [BatchJob(scenario, c, o, seeds) for c, o in configurations]
+    jobs = [BatchJob(setup_for(scenario, c, o, {}), seeds) for c, o in configurations.values()]
     runs = {}
-    for (controller, observer), traces in zip(configurations, run_batches(jobs), strict=True):
+    for label, traces in zip(configurations, run_batches(jobs), strict=True):
         assert all(reason is None for reason in traces.reason), traces.reason
         rows = batch_metrics(traces, t_start_s=0.0, window_s=1.0)
-        runs[observer if scenario == "paper_observers" else controller] = dict(
-            zip(seeds, rows, strict=True))
+        runs[label] = dict(zip(seeds, rows, strict=True))
     return runs
 
 
@@ -55,12 +55,12 @@ def _change(runs: dict, candidate: str, baseline: str, metric: str) -> float:
 
 @pytest.fixture(scope="module")
 def observers():
-    return _by_seed("paper_observers", [("ssmc", o) for o in ("scfo", "lesof", "leso")])
+    return _by_seed("paper_observers", {o: ("ssmc", o) for o in ("scfo", "lesof", "leso")})
 
 
 @pytest.fixture(scope="module")
 def fawg():
-    return _by_seed("paper_fawg_hover", [(c, "scfo") for c in ("ssmc", "pid")], FAWG_SEEDS)
+    return _by_seed("paper_fawg_hover", {c: (c, "scfo") for c in ("ssmc", "pid")}, FAWG_SEEDS)
 
 
 # -- Table 2: state estimation, SCFO < LESOF < LESO -----------------------------------------

@@ -6,8 +6,8 @@ of a few seeds) and nothing of a cluster, so :func:`run_batches` flies them in a
 ``ProcessPoolExecutor`` of at most one worker per CPU. Each worker is *spawned* (a fresh
 interpreter, nothing inherited from a parent that may hold rclpy/DDS threads) with one BLAS
 thread (the loop's arrays are a few elements: BLAS threads only compete for the cores). A job
-is :func:`stvtol_campaign.loop.run_batch` of :func:`stvtol_campaign.planning.setup_for`, the
-same code as in the calling process, so its traces equal those of running it here.
+is :func:`stvtol_campaign.loop.run_batch` of a planned :class:`LoopSetup` (picklable), the same
+code as in the calling process, so its traces equal those of running it here.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 from stvtol_campaign.loop import BatchTraces, run_batch
-from stvtol_campaign.planning import setup_for
+from stvtol_campaign.nodeconfig import LoopSetup
 
 #: Environment variables that give a spawned worker's numpy one BLAS thread.
 _SINGLE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
@@ -29,20 +29,17 @@ _SINGLE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREAD
 
 @dataclass(frozen=True)
 class BatchJob:
-    """One configuration flown on ``seeds``: scenario name or file, controller, observer;
-    ``n_ticks`` (5 ms each) cuts the run short (default: the scenario's duration)."""
+    """One configuration (:func:`stvtol_campaign.planning.setup_for`) flown on ``seeds``;
+    ``n_ticks`` (one control period each) cuts the run short (default: the whole run)."""
 
-    scenario: str
-    controller: str
-    observer: str
+    setup: LoopSetup
     seeds: tuple[int, ...]
     n_ticks: int | None = None
 
 
 def run_job(job: BatchJob) -> BatchTraces:
     """Fly one job here (what a worker does)."""
-    return run_batch(setup_for(job.scenario, job.controller, job.observer, {}), job.seeds,
-                     job.n_ticks)
+    return run_batch(job.setup, job.seeds, job.n_ticks)
 
 
 @contextmanager

@@ -138,15 +138,14 @@ def steady_wind_check(controllers: Sequence[str] = ("ssmc", "pid"),
     """Fly ``scenario`` with each controller on ``seeds`` (one batch per controller, the
     controllers side by side: :func:`stvtol_campaign.parallel.run_batches`) and measure every
     held level; also returns each controller's traces."""
-    controllers = list(controllers)
-    jobs = [BatchJob(scenario, c, observer, tuple(int(s) for s in seeds)) for c in controllers]
+    setups = {c: setup_for(scenario, c, observer, {}) for c in controllers}
+    jobs = [BatchJob(setup, tuple(int(s) for s in seeds)) for setup in setups.values()]
     with tqdm(total=len(jobs), unit="law", disable=not show_progress,
               desc="steady wind") as bar:
         traces = run_batches(jobs, done=lambda _job: bar.update(1))
     results: list[LevelResult] = []
     traces_of: dict[str, BatchTraces] = {}
-    for controller, trace in zip(controllers, traces, strict=True):
-        setup = setup_for(scenario, controller, observer, {})
+    for (controller, setup), trace in zip(setups.items(), traces, strict=True):
         (fawg_source,) = [s for s in setup.winds if s.kind == "fawg"]
         levels = held_levels(load_profile(str(fawg_source.values["profile"])))
         levels = [lv for lv in levels if lv.end_s <= setup.duration_s + 1e-9]

@@ -7,12 +7,17 @@ import dataclasses
 import numpy as np
 
 from stvtol_campaign.parallel import BatchJob, run_batches, run_job
+from stvtol_campaign.planning import setup_for
+
+
+def _setup(controller: str, observer: str):
+    return setup_for("paper_observers", controller, observer, {})
 
 
 def test_spawned_jobs_equal_the_same_jobs_run_here_bit_for_bit():
-    jobs = [BatchJob("paper_observers", "ssmc", "scfo", (3, 4), n_ticks=60),
-            BatchJob("paper_observers", "pid", "scfo", (5,), n_ticks=40),
-            BatchJob("paper_observers", "ssmc", "leso", (3,), n_ticks=50)]
+    jobs = [BatchJob(_setup("ssmc", "scfo"), (3, 4), n_ticks=60),
+            BatchJob(_setup("pid", "scfo"), (5,), n_ticks=40),
+            BatchJob(_setup("ssmc", "leso"), (3,), n_ticks=50)]
     finished = []
     spawned = run_batches(jobs, workers=2, done=finished.append)
     assert sorted(finished, key=jobs.index) == jobs  # every job reported once
@@ -28,8 +33,8 @@ def test_spawned_jobs_equal_the_same_jobs_run_here_bit_for_bit():
 
 
 def test_one_worker_runs_in_this_process_in_order():
-    jobs = [BatchJob("paper_observers", "ssmc", "leso", (1,), n_ticks=20),
-            BatchJob("paper_observers", "pid", "scfo", (2,), n_ticks=20)]
+    jobs = [BatchJob(_setup("ssmc", "leso"), (1,), n_ticks=20),
+            BatchJob(_setup("pid", "scfo"), (2,), n_ticks=20)]
     order = []
     traces = run_batches(jobs, workers=1, done=order.append)
     assert order == jobs and [t.truth.shape[1] for t in traces] == [1, 1]
