@@ -19,7 +19,8 @@ $(STAMP): requirements.txt $(wildcard src/*/setup.py) $(wildcard src/*/setup.cfg
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements.txt
 	$(BIN)/python -m pip install --quiet --no-build-isolation --no-deps $(addprefix -e ,$(PACKAGES))
-	$(BIN)/python -c "import rclpy, numpy, scipy, rosbags, mcap_ros2; print('environment ready')"
+	$(BIN)/python -c "import rclpy, numpy, scipy, numba, rosbags, mcap_ros2; print('environment ready')"
+	$(BIN)/python -m stvtol_common.compiled
 	@touch $(STAMP)
 
 test: setup
