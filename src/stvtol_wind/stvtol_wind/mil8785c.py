@@ -10,8 +10,9 @@ speed at 20 ft (6.096 m),
 scale lengths in metres) and converts explicitly: h_ft = h_m / 0.3048, L_m = 0.3048·L_ft.
 The low-altitude model is defined for h < 1000 ft; the altitude is clamped to
 [10 ft, 1000 ft] (below 10 ft L_w = h → 0 makes the vertical filter degenerate; 10 ft is the
-floor used by common Dryden implementations, e.g. MATLAB's Dryden block). Everything is
-vectorised over any array shape.
+floor used by common Dryden implementations, e.g. MATLAB's Dryden block). The formulas are
+the compiled kernel :func:`stvtol_wind.kernels.mil8785c.low_altitude_scales_row`, applied here
+element by element over any array shape (the Dryden step calls the same kernel).
 """
 
 from __future__ import annotations
@@ -22,13 +23,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stvtol_wind.checks import array_non_negative
+from stvtol_wind.kernels.mil8785c import (
+    FEET_TO_METRES,
+    MAX_ALTITUDE_FT,
+    MIN_ALTITUDE_FT,
+    low_altitude_scales_rows,
+)
 
-FEET_TO_METRES = 0.3048
+__all__ = ["FEET_TO_METRES", "MAX_ALTITUDE_FT", "MIN_ALTITUDE_FT", "W20_HEIGHT_M",
+           "TurbulenceScales", "low_altitude_scales"]
+
 #: Height of the W₂₀ reference wind [m] (20 ft).
 W20_HEIGHT_M = 20.0 * FEET_TO_METRES
-#: Valid altitude range of the low-altitude model [ft] (the input is clamped to it).
-MIN_ALTITUDE_FT = 10.0
-MAX_ALTITUDE_FT = 1000.0
 
 
 @dataclass(frozen=True)
@@ -54,11 +60,6 @@ class TurbulenceScales:
         return np.stack([self.length_u, self.length_v, self.length_w], axis=-1)
 
 
-def clamp_altitude_ft(altitude_ft: ArrayLike) -> NDArray[np.float64]:
-    """Altitude [ft] clamped to the model's valid range [10, 1000] ft (NaN stays NaN)."""
-    return np.clip(np.asarray(altitude_ft, dtype=float), MIN_ALTITUDE_FT, MAX_ALTITUDE_FT)
-
-
 def low_altitude_scales(altitude_m: ArrayLike, wind_speed_20ft: ArrayLike) -> TurbulenceScales:
     """σ_u, σ_v, σ_w [m/s] and L_u, L_v, L_w [m] at altitude h [m] for W₂₀ [m/s] (≥ 0).
 
@@ -69,20 +70,17 @@ def low_altitude_scales(altitude_m: ArrayLike, wind_speed_20ft: ArrayLike) -> Tu
         raise ValueError(f"altitude = {altitude_m!r} m must be finite")
     w20 = array_non_negative("wind_speed_20ft", wind_speed_20ft)
     shape = np.broadcast_shapes(altitude.shape, w20.shape)
-    # Computed on flat 1-D arrays: numpy's scalar and array power kernels can differ in the
-    # last bit, and a batch row must equal the same inputs alone.
-    h_ft = clamp_altitude_ft(np.broadcast_to(altitude, shape).reshape(-1) / FEET_TO_METRES)
-    base = 0.177 + 0.000823 * h_ft
-    sigma_w = 0.1 * np.broadcast_to(w20, shape).reshape(-1)
-    sigma_uv = sigma_w / np.power(base, 0.4)
-    length_w = h_ft * FEET_TO_METRES
-    length_uv = h_ft / np.power(base, 1.2) * FEET_TO_METRES
+    flat_altitude = np.ascontiguousarray(np.broadcast_to(altitude, shape).reshape(-1))
+    flat_w20 = np.ascontiguousarray(np.broadcast_to(w20, shape).reshape(-1))
+    out = np.empty((flat_altitude.size, 5))
+    low_altitude_scales_rows(flat_altitude, flat_w20, out)
+    sigma_uv, sigma_w, length_uv, length_w, used = (out[:, i].reshape(shape) for i in range(5))
     return TurbulenceScales(
-        sigma_u=sigma_uv.reshape(shape),
-        sigma_v=sigma_uv.copy().reshape(shape),
-        sigma_w=sigma_w.reshape(shape),
-        length_u=length_uv.reshape(shape),
-        length_v=length_uv.copy().reshape(shape),
-        length_w=length_w.reshape(shape),
-        altitude_used_m=(h_ft * FEET_TO_METRES).reshape(shape),
+        sigma_u=sigma_uv,
+        sigma_v=sigma_uv.copy(),
+        sigma_w=sigma_w,
+        length_u=length_uv,
+        length_v=length_uv.copy(),
+        length_w=length_w,
+        altitude_used_m=used,
     )

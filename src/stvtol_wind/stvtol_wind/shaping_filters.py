@@ -20,8 +20,8 @@ r = VΔt/L dimensionless time; the exact discretisation (Van Loan) is
 
     x_{k+1} = Φ(r) x_k + w_k,  Φ = e^{A₀r},  w_k ~ N(0, Q(r)),  Q = ∫₀^r e^{A₀s}B₀B₀ᵀe^{A₀ᵀs} ds,
 
-evaluated with ``scipy.linalg.expm`` of the block matrix [[−A₀, B₀B₀ᵀ], [0, A₀ᵀ]]·r
-(batched over any shape of r). The state is dimensionless, so V, L and σ may change between
+evaluated in closed form by the compiled kernels of :mod:`stvtol_wind.kernels.shaping` (the
+Dryden step calls the same ones). The state is dimensionless, so V, L and σ may change between
 steps (frozen-turbulence reading: the state is a function of the distance flown).
 """
 
@@ -34,7 +34,7 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_wind.small_linalg import matmul
+from stvtol_wind.kernels.shaping import discretisation_rows
 
 SQRT3 = np.sqrt(3.0)
 FIRST_ORDER = "first_order"
@@ -85,10 +85,6 @@ class NormalisedFilter:
     B: NDArray[np.float64] = field(init=False)
     C: NDArray[np.float64] = field(init=False)
     stationary_covariance: NDArray[np.float64] = field(init=False)
-    _cache_r: NDArray[np.float64] | None = field(init=False, default=None, repr=False)
-    _cache: tuple[NDArray[np.float64], NDArray[np.float64]] | None = field(
-        init=False, default=None, repr=False
-    )
 
     def __post_init__(self) -> None:
         system = normalised_transfer_function(self.order).to_ss()
@@ -112,34 +108,19 @@ class NormalisedFilter:
         return _psd_sqrt(self.stationary_covariance)
 
     def discretise(self, r: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(Φ(r), S(r)) with S Sᵀ = Q(r), shapes ``r.shape + (n, n)``; r ≥ 0 dimensionless.
-
-        The last result is cached, so a constant airspeed and altitude cost one expm in total.
-        """
+        """(Φ(r), S(r)) with S Sᵀ = Q(r), shapes ``r.shape + (n, n)``; r ≥ 0 dimensionless."""
         r_array = np.asarray(r, dtype=float)
-        if self._cache_r is not None and self._cache is not None:
-            if self._cache_r.shape == r_array.shape and np.array_equal(self._cache_r, r_array):
-                return self._cache
         n = self.state_size
-        block = np.zeros((2 * n, 2 * n))
-        block[:n, :n] = -self.A
-        block[:n, n:] = self.B @ self.B.T
-        block[n:, n:] = self.A.T
-        exponential = scipy.linalg.expm(r_array[..., None, None] * block)
-        transition = np.swapaxes(exponential[..., n:, n:], -1, -2)
-        covariance = matmul(transition, exponential[..., :n, n:])
-        covariance = 0.5 * (covariance + np.swapaxes(covariance, -1, -2))
-        result = (transition, _psd_sqrt(covariance))
-        self._cache_r = r_array.copy()
-        self._cache = result
-        return result
+        flat = np.ascontiguousarray(r_array.reshape(-1))
+        transition = np.empty((flat.size, n, n))
+        factor = np.empty((flat.size, n, n))
+        discretisation_rows(n, flat, transition, factor)
+        shape = r_array.shape + (n, n)
+        return transition.reshape(shape), factor.reshape(shape)
 
 
 def _psd_sqrt(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
-    """A square root S (S Sᵀ = M) of symmetric positive semi-definite matrices, batched.
-
-    Uses the eigendecomposition (robust when M is nearly singular, e.g. for tiny steps);
-    rounding-level negative eigenvalues are clipped to 0.
-    """
+    """A square root S (S Sᵀ = M) of a symmetric positive semi-definite matrix, by its
+    eigendecomposition (as the step kernels do; rounding-level negative eigenvalues → 0)."""
     eigenvalues, eigenvectors = np.linalg.eigh(matrix)
     return eigenvectors * np.sqrt(np.clip(eigenvalues, 0.0, None))[..., None, :]
