@@ -1,7 +1,8 @@
 """Fixed-step classical Runge–Kutta (RK4) integration with substeps (docs/design.md §4/§5).
 
 Inputs (command, wind, lumped disturbance) are held constant over the step (zero-order hold,
-the plant applies the tick-k command over [t_k, t_{k+1})).
+the plant applies the tick-k command over [t_k, t_{k+1})). The stages run in the compiled
+:func:`stvtol_dynamics.kernels.rk4_rows` (one run is a batch of one).
 """
 
 from __future__ import annotations
@@ -9,15 +10,21 @@ from __future__ import annotations
 from typing import Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+from stvtol_dynamics import layout as L
+from stvtol_dynamics.kernels import VehicleConstants, rk4_rows
+from stvtol_dynamics.rows import as_rows, from_rows
 
 Array = NDArray[np.float64]
 
 
 class Model(Protocol):
-    """What the integrator needs from a plant model."""
+    """What the integrator and the linearisation need from a plant model."""
 
     size: int
+    kind: int  # stvtol_dynamics.kernels.THREE_DOF or SIX_DOF
+    constants: VehicleConstants
 
     def derivative(self, state: Array, command: Array, wind: Array, lumped: Array) -> Array:
         """ẋ = f(x, command, wind, lumped)."""
@@ -28,28 +35,26 @@ class Model(Protocol):
 
 def rk4_step(
     model: Model,
-    state: Array,
-    command: Array,
-    wind: Array,
-    lumped: Array,
+    state: ArrayLike,
+    command: ArrayLike,
+    wind: ArrayLike,
+    lumped: ArrayLike,
     duration: float,
     substeps: int,
-    initial_rate: Array | None = None,
+    initial_rate: ArrayLike | None = None,
 ) -> Array:
     """Advance ``state`` by ``duration`` [s] in ``substeps`` RK4 steps; returns a new array.
 
     ``initial_rate``: f(state, inputs), the first stage k₁ of the first substep, when the
     caller has already evaluated it (the plant computes it for the disturbance truth).
     """
-    h = duration / substeps
-    x = np.array(state, dtype=float, copy=True)
-    for substep in range(substeps):
-        if substep == 0 and initial_rate is not None:
-            k1 = initial_rate
-        else:
-            k1 = model.derivative(x, command, wind, lumped)
-        k2 = model.derivative(x + 0.5 * h * k1, command, wind, lumped)
-        k3 = model.derivative(x + 0.5 * h * k2, command, wind, lumped)
-        k4 = model.derivative(x + h * k3, command, wind, lumped)
-        x = model.normalize(x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
-    return x
+    first = state if initial_rate is None else initial_rate
+    lead, (states, commands, winds, lumpeds, firsts) = as_rows(
+        (state, model.size), (command, L.COMMAND_SIZE), (wind, 3), (lumped, L.DISTURBANCE_SIZE),
+        (first, model.size))
+    if firsts.shape[0] != states.shape[0]:
+        firsts = np.ascontiguousarray(np.broadcast_to(firsts, states.shape))
+    out = np.empty_like(states)
+    rk4_rows(model.kind, model.constants, states, commands, winds, lumpeds, float(duration),
+             int(substeps), firsts, initial_rate is not None, out)
+    return from_rows(lead, out)

@@ -1,16 +1,16 @@
 """The nominal longitudinal model that observers and controllers use (docs/design.md §5, §7).
 
-It is the 3-DOF equations of :mod:`stvtol_dynamics.longitudinal` in still air, with no
-disturbance and with the commanded inputs taken as achieved (no motor or servo lag): the
-virtual inputs u = (δ, σ_T) are the common deflection [rad] and the common throttle [0..1],
-so T_L = T_R = σ_T·T_max and δ_L = δ_R = δ. The measured/estimated channels are ordered as in
-docs/design.md §7: x₁ = (θ, z), x₂ = (q, w), accelerations a = (q̇, ẇ).
+It is the 3-DOF equations in still air, with no disturbance and with the commanded inputs
+taken as achieved (no motor or servo lag): the virtual inputs u = (δ, σ_T) are the common
+deflection [rad] and the common throttle [0..1], so T_L = T_R = σ_T·T_max and δ_L = δ_R = δ
+(:func:`stvtol_dynamics.kernels.nominal_accelerations`). The measured/estimated channels are
+ordered as in docs/design.md §7: x₁ = (θ, z), x₂ = (q, w), accelerations a = (q̇, ẇ).
 
 For an observer or controller it provides the accelerations a(x, u), the input matrix
 B = ∂a/∂u and the state Jacobians J₁ = ∂a/∂x₁, J₂ = ∂a/∂x₂ at any operating point (central
-differences with fixed steps, vectorised over the batch; ``linearization.linearize`` gives the
-full-state A, B with scipy.differentiate), and the true lumped disturbance is defined against
-it: d = (actual acceleration) − a(x, u_commanded).
+differences with fixed steps, one batched kernel call over all ± perturbations;
+``linearization.linearize`` gives the full-state A, B with scipy.differentiate), and the true
+lumped disturbance is defined against it: d = (actual acceleration) − a(x, u_commanded).
 """
 
 from __future__ import annotations
@@ -20,9 +20,10 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_dynamics import kernels as K
 from stvtol_dynamics import layout as L
-from stvtol_dynamics.longitudinal import longitudinal_accelerations
 from stvtol_dynamics.parameters import VehicleParameters
+from stvtol_dynamics.rows import as_rows, from_rows
 
 Array = NDArray[np.float64]
 
@@ -36,41 +37,27 @@ class NominalLongitudinalModel:
 
     def __init__(self, params: VehicleParameters) -> None:
         self.params = params
+        self.constants = K.vehicle_constants(params)
 
     def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
         """(u̇, ẇ, q̇), shape (..., 3), for state (x, z, u, w, θ, q) and inputs (δ, σ_T).
 
         δ is clipped to ±δ_max and σ_T to [0, 1] (NaN passes through), T = σ_T·T_max on both
-        units, still air. One run (1-D state and inputs) is evaluated on Python floats, a batch
-        vectorised (:mod:`stvtol_dynamics.xp`)."""
-        p = self.params
-        x = np.asarray(state, dtype=float)
-        u = np.asarray(inputs, dtype=float)
-        if x.ndim == 1 and u.ndim == 1:
-            return np.array(self.row_accelerations(x.tolist(), u.tolist()))
-        limit = p.servo_max_deflection
-        deflection = np.clip(u[..., 0], -limit, limit)
-        thrust = np.clip(u[..., 1], 0.0, 1.0) * p.max_thrust_per_unit
-        return np.stack(
-            longitudinal_accelerations(
-                x[..., L.LON_U], x[..., L.LON_W], x[..., L.LON_PITCH], x[..., L.LON_PITCH_RATE],
-                thrust, thrust, deflection, deflection, 0.0, 0.0, p,
-            ),
-            axis=-1,
-        )
+        units, still air; one run and a batch through the same rows kernel."""
+        state = np.asarray(state, dtype=np.float64)[..., : L.LON_RIGID_SIZE]
+        lead, (states, controls) = as_rows((state, L.LON_RIGID_SIZE), (inputs, 2))
+        out = np.empty((states.shape[0], 3))
+        K.nominal_accelerations_rows(self.constants, states, controls, out)
+        return from_rows(lead, out)
 
     def row_accelerations(self, state: Sequence[float],
                           inputs: Sequence[float]) -> tuple[float, float, float]:
-        """(u̇, ẇ, q̇) of one state (x, z, u, w, θ, q) and inputs (δ, σ_T) given as Python
-        floats, on the scalar path (:meth:`accelerations`' input mapping)."""
-        p = self.params
-        _, _, velocity_x, velocity_z, pitch, pitch_rate = state
-        deflection, throttle = inputs
-        limit = p.servo_max_deflection
-        deflection = min(max(deflection, -limit), limit)
-        thrust = min(max(throttle, 0.0), 1.0) * p.max_thrust_per_unit
-        return longitudinal_accelerations(velocity_x, velocity_z, pitch, pitch_rate, thrust,
-                                          thrust, deflection, deflection, 0.0, 0.0, p)
+        """(u̇, ẇ, q̇) of one state (x, z, u, w, θ, q) and inputs (δ, σ_T) given as floats
+        (the scalar kernel :func:`stvtol_dynamics.kernels.nominal_accelerations`)."""
+        _, _, velocity_x, velocity_z, pitch, pitch_rate = (float(v) for v in state[:6])
+        deflection, throttle = (float(v) for v in inputs)
+        return K.nominal_accelerations(self.constants, velocity_x, velocity_z, pitch,
+                                       pitch_rate, deflection, throttle)
 
     def channel_accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
         """a = (q̇, ẇ), shape (..., 2): the accelerations of the x₂ = (q, w) channels."""

@@ -2,9 +2,9 @@
 
 Each YAML entry is ``{value, unit, source}`` with ``source`` ∈ {paper, Lustosa 2019, assumed}
 ("paper": the ST-VTOL study; "Lustosa 2019": the φ-theory aerodynamic model, see
-:mod:`stvtol_dynamics.aerodynamics`; "assumed": chosen here, reasons in the README). Loading refuses
-unknown and missing keys, a unit other than the expected one, non-finite values and values
-outside the physical range below, with a message naming the key, the value and the range.
+:mod:`stvtol_dynamics.kernels.aerodynamics`; "assumed": chosen here, reasons in the README).
+Loading refuses unknown and missing keys, a unit other than the expected one, non-finite values
+and values outside the physical range below, with a message naming the key, the value and the range.
 """
 
 from __future__ import annotations

@@ -14,11 +14,11 @@ the vehicle) or was *interrupted*. :meth:`PlantSimulator.check` returns the outc
 reason; :meth:`PlantSimulator.divergence` the reason alone; :meth:`Outcome.of_reason` reads the
 outcome back from a plant's reason text (a process's last log line).
 
-A single run (1-D state) is the plant node's case, 200 times a second: its inputs, ground truth
-and checks are handled on Python floats (a numpy call on a 3-vector costs more than the
-arithmetic), its batch twin vectorised; tests hold the two equal. The derivative at the tick
-state is evaluated once for the disturbance truth and reused as RK4's first stage
-(``rate`` arguments).
+A single run (1-D state, the plant node's case) and a batch (state (B, n), the batch loop's)
+go through the same compiled rows kernels (:mod:`stvtol_dynamics.kernels`: a run is a batch of
+one), so batch row i equals the same run alone bit for bit. The derivative at the tick state is
+evaluated once for the disturbance truth and reused as RK4's first stage (``rate``
+arguments). :meth:`PlantSimulator.row_stops` gives each row's :class:`RunStop`.
 """
 
 from __future__ import annotations
@@ -30,12 +30,14 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_dynamics import kernels as K
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.integrator import rk4_step
 from stvtol_dynamics.longitudinal import LongitudinalModel
 from stvtol_dynamics.nominal import NominalLongitudinalModel
 from stvtol_dynamics.parameters import VehicleParameters
-from stvtol_dynamics.six_dof import SixDofModel, rotation_matrices
+from stvtol_dynamics.rows import as_rows, from_rows
+from stvtol_dynamics.six_dof import SixDofModel
 
 Array = NDArray[np.float64]
 
@@ -286,68 +288,39 @@ class PlantSimulator:
         The nominal model sees the commanded inputs (common δ = mean servo command, common
         σ_T = mean throttle), still air and no disturbance; so d collects wind, the injected
         lumped disturbance, actuator lag, asymmetry and any plant/model mismatch. ``rate``:
-        :meth:`derivative` for these inputs, when the caller already has it.
+        :meth:`derivative` for these inputs, when the caller already has it
+        (:func:`stvtol_dynamics.kernels.true_disturbance_rows`).
         """
-        command = np.asarray(command, float)
-        actual = self.actual_accelerations(command, wind, lumped, rate)
-        if command.ndim == 1:
-            left_servo, right_servo, left_motor, right_motor = command.tolist()
-            inputs = np.array([0.5 * (left_servo + right_servo), 0.5 * (left_motor + right_motor)])
-        else:
-            inputs = np.stack([0.5 * (command[..., L.LEFT_SERVO] + command[..., L.RIGHT_SERVO]),
-                               0.5 * (command[..., L.LEFT_MOTOR] + command[..., L.RIGHT_MOTOR])],
-                              axis=-1)
-        nominal = self.nominal.accelerations(self.model.longitudinal_state(self.state), inputs)
-        return actual - nominal
+        if rate is None:
+            rate = self.derivative(command, wind, lumped)
+        lead, (states, rates, commands) = as_rows(
+            (self.state, self.model.size), (rate, self.model.size), (command, L.COMMAND_SIZE))
+        out = np.empty((states.shape[0], L.DISTURBANCE_SIZE))
+        K.true_disturbance_rows(self.model.kind, self.nominal.constants, states, rates,
+                                commands, out)
+        return from_rows(lead, out)
 
     # -- outputs ---------------------------------------------------------------------------
     def ground_truth(self) -> GroundTruth:
-        """Position, attitude, velocities and rates of the current state."""
-        longitudinal = self.model.longitudinal_state(self.state)
-        s = self.state
-        if self.model_name == "3dof" and s.ndim == 1:
-            x, z, u, w, pitch, q = longitudinal.tolist()
-            half = 0.5 * pitch
-            sin_half, cos_half = math.sin(half), math.cos(half)
-            body_u, body_w = _pitch_quaternion_to_body(sin_half, cos_half, u, w)
-            return GroundTruth(np.array([x, 0.0, z]), np.array([0.0, sin_half, 0.0, cos_half]),
-                               np.array([u, 0.0, w]), np.array([body_u, 0.0, body_w]),
-                               np.array([0.0, q, 0.0]), longitudinal)
-        if self.model_name == "3dof":
-            half = 0.5 * s[..., L.LON_PITCH]
-            zeros = np.zeros_like(half)
-            quaternion = np.stack([zeros, np.sin(half), zeros, np.cos(half)], axis=-1)
-            position = np.stack([s[..., L.LON_X], zeros, s[..., L.LON_Z]], axis=-1)
-            velocity = np.stack([s[..., L.LON_U], zeros, s[..., L.LON_W]], axis=-1)
-            rates = np.stack([zeros, s[..., L.LON_PITCH_RATE], zeros], axis=-1)
-        else:
-            quaternion = s[..., L.SIX_QUATERNION].copy()
-            position = s[..., L.SIX_POSITION].copy()
-            velocity = s[..., L.SIX_VELOCITY].copy()
-            rates = s[..., L.SIX_RATES].copy()
-        rotation = rotation_matrices(quaternion)
-        velocity_body = np.einsum("...ji,...j->...i", rotation, velocity)
-        return GroundTruth(position, quaternion, velocity, velocity_body, rates, longitudinal)
+        """Position, attitude, velocities and rates of the current state
+        (:func:`stvtol_dynamics.kernels.ground_truth_rows`)."""
+        lead, (states,) = as_rows((self.state, self.model.size))
+        fields = [np.empty((states.shape[0], size)) for size in (3, 4, 3, 3, 3, 6)]
+        K.ground_truth_rows(self.model.kind, states, *fields)
+        return GroundTruth(*(from_rows(lead, field) for field in fields))
 
     def specific_force(self, command: ArrayLike, wind: ArrayLike, lumped: ArrayLike,
                        truth: GroundTruth | None = None) -> Array:
         """Accelerometer truth R(q)ᵀ(v̇ − g e_z) in body FRD [m/s²] (``truth``: the current
-        :meth:`ground_truth`, when the caller already has it)."""
+        :meth:`ground_truth`, when the caller already has it;
+        :func:`stvtol_dynamics.kernels.specific_force_rows`)."""
         rate = self.derivative(command, wind, lumped)
         truth = truth or self.ground_truth()
-        if self.model_name == "3dof" and rate.ndim == 1:
-            _, sin_half, _, cos_half = truth.quaternion.tolist()
-            u_dot, w_dot = rate[L.LON_U : L.LON_W + 1].tolist()
-            body_x, body_z = _pitch_quaternion_to_body(sin_half, cos_half, u_dot,
-                                                       w_dot - self.params.gravity)
-            return np.array([body_x, 0.0, body_z])
-        if self.model_name == "3dof":
-            zeros = np.zeros_like(rate[..., L.LON_U])
-            acceleration = np.stack([rate[..., L.LON_U], zeros, rate[..., L.LON_W]], axis=-1)
-        else:
-            acceleration = rate[..., L.SIX_VELOCITY]
-        acceleration = acceleration - np.array([0.0, 0.0, self.params.gravity])
-        return np.einsum("...ji,...j->...i", rotation_matrices(truth.quaternion), acceleration)
+        lead, (rates, quaternions) = as_rows((rate, self.model.size), (truth.quaternion, 4))
+        out = np.empty((rates.shape[0], 3))
+        K.specific_force_rows(self.model.kind, self.model.constants.gravity, rates, quaternions,
+                              out)
+        return from_rows(lead, out)
 
     def divergence(self, truth: GroundTruth | None = None) -> str | None:
         """Why the run must stop (non-finite state, ground impact, the wind wall, leaving the
@@ -357,67 +330,60 @@ class PlantSimulator:
         return None if stop is None else stop.reason
 
     def check(self, truth: GroundTruth | None = None) -> RunStop | None:
-        """The outcome and reason that end the run now (over a batch: the first row found,
-        worst value), or None while it may go on."""
-        if not np.all(np.isfinite(self.state)):
-            return RunStop(Outcome.DIVERGED, f"state became non-finite at t={self.time:.3f} s")
+        """The outcome and reason that end the run now (over a batch: the first check in
+        :mod:`stvtol_dynamics.kernels.checks` order that any row fails, with the worst value
+        over the rows failing it), or None while it may go on."""
+        codes, values, positions = self._row_checks(truth)
+        failing = codes[codes > K.checks.NONE]
+        if failing.size == 0:
+            return None
+        code = int(failing.min())
+        rows = np.flatnonzero(codes == code)
+        worst = int(rows[np.argmax(values[rows])])
+        return self._stop(code, float(values[worst]), positions[worst])
+
+    def row_stops(self, truth: GroundTruth | None = None) -> list[RunStop | None]:
+        """:meth:`check` for every row separately (same rules, same order, same texts): the
+        stop of each row, None for rows that go on (one entry for a single run)."""
+        codes, values, positions = self._row_checks(truth)
+        return [None if code == K.checks.NONE else self._stop(int(code), float(value), position)
+                for code, value, position in zip(codes, values, positions, strict=True)]
+
+    def _row_checks(self, truth: GroundTruth | None) -> tuple[Array, Array, Array]:
+        """(codes, values, positions (B, 3)) of :func:`stvtol_dynamics.kernels.run_check_rows`."""
         truth = truth or self.ground_truth()
-        limits = self.limits
-        deepest, distance, tilt, rate = _worst_case(truth)
-        if deepest >= limits.ground_z:
-            return RunStop(Outcome.DIVERGED, f"ground impact at t={self.time:.3f} s (z="
-                           f"{deepest:.2f} m ≥ ground {limits.ground_z} m)")
-        if limits.wall is not None:
-            past = limits.wall.past(truth.position)
-            if truth.position.ndim == 1:
-                if past >= 0.0:
-                    return RunStop(Outcome.HIT_WIND_WALL,
-                                   limits.wall.reason(self.time, truth.position))
-            else:
-                flat = np.reshape(past, -1)
-                worst = int(np.argmax(flat))
-                if flat[worst] >= 0.0:
-                    position = np.reshape(truth.position, (-1, 3))[worst]
-                    return RunStop(Outcome.HIT_WIND_WALL, limits.wall.reason(self.time, position))
-        if distance > limits.max_distance:
+        _, (states, positions, quaternions, rates) = as_rows(
+            (self.state, self.model.size), (truth.position, 3), (truth.quaternion, 4),
+            (truth.body_rates, 3))
+        limits, wall = self.limits, self.limits.wall
+        north, east, _ = wall.normal if wall is not None else (0.0, 0.0, 0.0)
+        codes = np.empty(states.shape[0], dtype=np.int64)
+        values = np.empty(states.shape[0])
+        K.run_check_rows(states, positions, quaternions, rates, float(limits.ground_z),
+                         wall is not None, float(north), float(east),
+                         float(wall.x) if wall is not None else 0.0,
+                         float(limits.max_distance), float(limits.max_tilt_from_vertical),
+                         float(limits.max_body_rate), codes, values)
+        return codes, values, positions
+
+    def _stop(self, code: int, value: float, position: Array) -> RunStop:
+        """The :class:`RunStop` of a failed check ``code`` with its ``value`` (see
+        :mod:`stvtol_dynamics.kernels.checks`) for a row at NED ``position``."""
+        limits, t = self.limits, self.time
+        checks = K.checks
+        if code == checks.NON_FINITE:
+            return RunStop(Outcome.DIVERGED, f"state became non-finite at t={t:.3f} s")
+        if code == checks.GROUND:
+            return RunStop(Outcome.DIVERGED, f"ground impact at t={t:.3f} s (z={value:.2f} m "
+                           f"≥ ground {limits.ground_z} m)")
+        if code == checks.WIND_WALL and limits.wall is not None:
+            return RunStop(Outcome.HIT_WIND_WALL, limits.wall.reason(t, position))
+        if code == checks.VOLUME:
             return RunStop(Outcome.DIVERGED, f"vehicle left the {limits.max_distance} m flight "
-                           f"volume at t={self.time:.3f} s")
-        if tilt > limits.max_tilt_from_vertical:
+                           f"volume at t={t:.3f} s")
+        if code == checks.TILT:
             return RunStop(Outcome.DIVERGED,
-                           f"attitude runaway at t={self.time:.3f} s: nose "
-                           f"{math.degrees(tilt):.1f}° from vertical > "
-                           f"{np.degrees(limits.max_tilt_from_vertical):.0f}°")
-        if rate > limits.max_body_rate:
-            return RunStop(Outcome.DIVERGED, f"attitude runaway at t={self.time:.3f} s: body "
-                           f"rate {rate:.1f} rad/s > {limits.max_body_rate}")
-        return None
-
-
-def _pitch_quaternion_to_body(sin_half: float, cos_half: float, north: float,
-                              down: float) -> tuple[float, float]:
-    """Body (x, z) components Rᵀ(q)(north, 0, down) for the pitch-only quaternion
-    q = (0, sin θ/2, 0, cos θ/2) of the 3-DOF model (its body y component is 0).
-
-    Written with :func:`rotation_matrices`' entries for x = z = 0 (R₀₀ = R₂₂ = 1 − 2y²,
-    R₀₂ = −R₂₀ = 2wy), so one run rounds exactly like the batch path.
-    """
-    yy, wy = sin_half * sin_half, cos_half * sin_half
-    diagonal, off_diagonal = 1 - 2 * yy, 2 * wy
-    return diagonal * north - off_diagonal * down, off_diagonal * north + diagonal * down
-
-
-def _worst_case(truth: GroundTruth) -> tuple[float, float, float, float]:
-    """Over the batch: the largest NED z [m], distance from the origin [m], nose tilt from
-    vertical arccos(−(R e_x)_z) [rad] and body rate magnitude |ω_i| [rad/s]."""
-    if truth.position.ndim == 1:  # one run: on floats
-        north, east, down = truth.position.tolist()
-        x, y, z, w = truth.quaternion.tolist()
-        nose_up = -2.0 * (x * z - w * y)  # −(R e_x)_z: the nose's upward NED component
-        return (down, math.hypot(north, east, down), math.acos(min(max(nose_up, -1.0), 1.0)),
-                max(abs(value) for value in truth.body_rates.tolist()))
-    x, y, z, w = (truth.quaternion[..., i] for i in range(4))
-    nose_up = -2.0 * (x * z - w * y)
-    return (float(np.max(truth.position[..., 2])),
-            float(np.max(np.linalg.norm(truth.position, axis=-1))),
-            float(np.max(np.arccos(np.clip(nose_up, -1.0, 1.0)))),
-            float(np.max(np.abs(truth.body_rates))))
+                           f"attitude runaway at t={t:.3f} s: nose {math.degrees(value):.1f}° "
+                           f"from vertical > {np.degrees(limits.max_tilt_from_vertical):.0f}°")
+        return RunStop(Outcome.DIVERGED, f"attitude runaway at t={t:.3f} s: body rate "
+                       f"{value:.1f} rad/s > {limits.max_body_rate}")

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
-from stvtol_dynamics.longitudinal import longitudinal_accelerations
+from stvtol_dynamics.kernels import longitudinal_accelerations, vehicle_constants
 from stvtol_dynamics.parameters import VehicleParameters
 
 #: Largest wind-speed increment [m/s] between two solves of the continuation.
@@ -81,14 +81,13 @@ def trim_residual(params: VehicleParameters, unknowns: Sequence[float],
                   wind_ned: Sequence[float] = (0.0, 0.0, 0.0)) -> NDArray[np.float64]:
     """(u̇, ẇ, q̇) [m/s², m/s², rad/s²] of the nominal 3-DOF equations at zero velocity and
     pitch rate for ``unknowns`` = (θ [rad], δ [rad], σ_T) in the NED wind [m/s]: zero at a trim
-    (:func:`stvtol_dynamics.longitudinal.longitudinal_accelerations`, both units alike)."""
+    (the kernel :func:`stvtol_dynamics.kernels.longitudinal_accelerations`, both units
+    alike)."""
     pitch, deflection, throttle = (float(v) for v in unknowns)
     thrust = throttle * params.max_thrust_per_unit
-    u_dot, w_dot, q_dot = longitudinal_accelerations(
-        np.float64(0.0), np.float64(0.0), np.float64(pitch), np.float64(0.0), thrust, thrust,
-        np.float64(deflection), np.float64(deflection), np.float64(float(wind_ned[0])),
-        np.float64(float(wind_ned[2])), params)
-    return np.array([u_dot, w_dot, q_dot], dtype=float)
+    return np.array(longitudinal_accelerations(
+        vehicle_constants(params), 0.0, 0.0, pitch, 0.0, thrust, thrust, deflection,
+        deflection, float(wind_ned[0]), float(wind_ned[2])), dtype=float)
 
 
 def trim_bounds(params: VehicleParameters) -> tuple[list[float], list[float]]:

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from stvtol_dynamics import kernels as K
 from stvtol_dynamics import layout as L
-from stvtol_dynamics.aerodynamics import dynamic_speed, lateral_loads, longitudinal_loads
 from stvtol_dynamics.longitudinal import LongitudinalModel
 from stvtol_dynamics.simulator import PlantSimulator
 from stvtol_dynamics.six_dof import SixDofModel, rotation_matrices
@@ -129,19 +129,25 @@ def test_true_disturbance_includes_actuator_lag(params, still_air_trim, zeros3):
 
 def test_loads_vanish_at_zero_airspeed_and_thrust(params):
     """No air motion, no rotation, no thrust: no load (and no 0/0)."""
+    c = K.vehicle_constants(params)
     zero = 0.0
-    assert longitudinal_loads(zero, zero, zero, zero, zero, 0.3, -0.2, params) == (0.0, 0.0, 0.0)
-    eta = dynamic_speed(zero, zero, zero, zero, zero, zero, params)
-    assert lateral_loads(zero, zero, zero, zero, zero, 0.3, -0.2, eta, params) == (
+    eta = K.dynamic_speed(c, zero, zero, zero, zero, zero, zero)
+    assert eta == 0.0
+    assert K.longitudinal_loads(c, zero, zero, zero, zero, zero, 0.3, -0.2, eta) == (
         0.0, 0.0, 0.0)
+    assert K.lateral_loads(c, zero, zero, zero, zero, zero, 0.3, -0.2, eta) == (0.0, 0.0, 0.0)
 
 
 def test_pitch_damping_opposes_pitch_rate_and_vanishes_with_airspeed(params):
     """M(q) − M(−q) = −2·½ρSη c̄² φ_q q: linear in V, so the damping derivative → 0 as V → 0."""
+    c = K.vehicle_constants(params)
     zero = 0.0
     for speed in (8.0, 1.0, 1e-3):
-        _, _, m_pos = longitudinal_loads(speed, zero, 1e-3, zero, zero, zero, zero, params)
-        _, _, m_neg = longitudinal_loads(speed, zero, -1e-3, zero, zero, zero, zero, params)
+        eta_pos = K.longitudinal_dynamic_speed(c, speed, zero, 1e-3)
+        eta_neg = K.longitudinal_dynamic_speed(c, speed, zero, -1e-3)
+        _, _, m_pos = K.longitudinal_loads(c, speed, zero, 1e-3, zero, zero, zero, zero, eta_pos)
+        _, _, m_neg = K.longitudinal_loads(c, speed, zero, -1e-3, zero, zero, zero, zero,
+                                           eta_neg)
         eta = np.sqrt(speed**2 + 0.0039 * (0.16 * 1e-3) ** 2)
         expected = -0.5 * 1.225 * 0.085 * eta * 0.16**2 * 0.75 * 2e-3
         assert m_pos - m_neg == pytest.approx(expected, rel=1e-9)

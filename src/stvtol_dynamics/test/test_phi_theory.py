@@ -1,9 +1,10 @@
 """φ-theory wing loads (Lustosa 2019): closed forms by hand, smoothness over 360° and V → 0,
-3-DOF ≡ 6-DOF at the load level, one-run floats ≡ batch arrays.
+3-DOF ≡ 6-DOF at the load level.
 
 The hand computations use the values of ``config/vehicle.yaml`` written out as literals and the
 classical wind-axis route (α, C_L, C_D, C_m → body X, Z, M), not the body-axis Φ products of
-:mod:`stvtol_dynamics.aerodynamics`.
+:mod:`stvtol_dynamics.kernels.aerodynamics` (whose scalar kernels are applied element-wise
+over arrays here by ``numpy.vectorize``).
 """
 
 import math
@@ -11,13 +12,33 @@ import math
 import numpy as np
 import pytest
 
-from stvtol_dynamics.aerodynamics import (
-    dynamic_speed,
-    lateral_loads,
-    longitudinal_dynamic_speed,
-    longitudinal_loads,
-    wash_forces,
-)
+from stvtol_dynamics import kernels as K
+
+
+def _elementwise(kernel, outputs):
+    """``kernel(c, *values)`` over broadcast arrays, the parameters last (test adaptor)."""
+    vectorized = np.vectorize(lambda c, *values: kernel(c, *values), otypes=[float] * outputs,
+                              excluded={0})
+
+    def call(*args):
+        *values, params = args
+        result = vectorized(K.vehicle_constants(params), *values)
+        return result[()] if outputs == 1 else tuple(r[()] for r in result)
+    return call
+
+
+dynamic_speed = _elementwise(K.dynamic_speed, 1)
+longitudinal_dynamic_speed = _elementwise(K.longitudinal_dynamic_speed, 1)
+wash_forces = _elementwise(K.wash_forces, 2)
+lateral_loads = _elementwise(K.lateral_loads, 3)
+_loads = _elementwise(K.longitudinal_loads, 3)
+
+
+def longitudinal_loads(u, w, q, thrust_l, thrust_r, defl_l, defl_r, params, eta=None):
+    """X, Z, M with the longitudinal η unless the 6-DOF ``eta`` is given."""
+    if eta is None:
+        eta = longitudinal_dynamic_speed(u, w, q, params)
+    return _loads(u, w, q, thrust_l, thrust_r, defl_l, defl_r, eta, params)
 
 RHO, S, CHORD, SPAN = 1.225, 0.085, 0.16, 0.56
 CD0, CD90, CY0, MARGIN = 0.03, 1.5, 0.1, 0.10
@@ -150,18 +171,6 @@ def test_six_dof_loads_equal_three_dof_loads_for_symmetric_motion(params):
     lateral = lateral_loads(zeros, zeros, zeros, thrust, thrust, deflection, deflection, eta6,
                             params)
     np.testing.assert_array_equal(np.stack(lateral), 0.0)
-
-
-def test_one_run_floats_equal_the_batch_path(params):
-    rng = np.random.default_rng(9)
-    values = [rng.uniform(-8, 8, 30), rng.uniform(-8, 8, 30), rng.uniform(-3, 3, 30),
-              rng.uniform(0, 3, 30), rng.uniform(0, 3, 30), rng.uniform(-0.5, 0.5, 30),
-              rng.uniform(-0.5, 0.5, 30)]
-    batch = np.stack(longitudinal_loads(*values, params))
-    for row in range(30):
-        single = longitudinal_loads(*(float(v[row]) for v in values), params)
-        assert all(isinstance(f, float) for f in single)
-        np.testing.assert_allclose(single, batch[:, row], rtol=1e-12, atol=1e-14)
 
 
 def test_lateral_damping_opposes_the_rates(params):

@@ -8,9 +8,17 @@ parameter object (the model classes cache it) and pass it to every kernel.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import NamedTuple
 
+import numpy as np
+from numpy.typing import NDArray
+
 from stvtol_dynamics.parameters import VehicleParameters
+
+#: What the kernels take for arrays: float64 (and int64 codes), C-contiguous.
+Array = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 class VehicleConstants(NamedTuple):
@@ -44,6 +52,8 @@ class VehicleConstants(NamedTuple):
     aerodynamic_centre_offset: float  # Δr = −h c̄ [m]
 
 
+@lru_cache(maxsize=64)
 def vehicle_constants(params: VehicleParameters) -> VehicleConstants:
-    """The :class:`VehicleConstants` of ``params`` (plain floats)."""
+    """The :class:`VehicleConstants` of ``params`` (plain floats; cached per distinct
+    parameter set — :class:`VehicleParameters` is frozen and hashable)."""
     return VehicleConstants(*(float(getattr(params, name)) for name in VehicleConstants._fields))

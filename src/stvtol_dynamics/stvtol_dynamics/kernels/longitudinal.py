@@ -19,7 +19,8 @@ import math
 
 from stvtol_common.compiled import kernel
 from stvtol_dynamics.kernels.aerodynamics import longitudinal_dynamic_speed, longitudinal_loads
-from stvtol_dynamics.kernels.constants import VehicleConstants
+from stvtol_dynamics.kernels.constants import Array, VehicleConstants
+from stvtol_dynamics.kernels.propulsion import actuator_derivative_row
 
 
 @kernel
@@ -67,3 +68,60 @@ def longitudinal_accelerations(
         force_z / c.mass + c.gravity,
         (thrust_moment + aero_moment) / c.inertia_yy,
     )
+
+
+@kernel
+def longitudinal_derivative_row(
+    c: VehicleConstants,
+    state: Array,
+    command: Array,
+    wind: Array,
+    lumped: Array,
+    out: Array,
+) -> None:
+    """ẋ of the 3-DOF state [x, z, u, w, θ, q, T_L, T_R, δ_L, δ_R] into ``out`` (10,).
+
+    ``command`` [δ_L, δ_R, σ_L, σ_R], NED ``wind`` (3,) [m/s], ``lumped`` d = (d_u, d_w, d_q)
+    added to u̇, ẇ, q̇ (module docstring); the actuators follow the motor lags and the
+    rate-limited servos (:mod:`stvtol_dynamics.kernels.propulsion`).
+    """
+    thrust_l, thrust_r, defl_l, defl_r = state[6], state[7], state[8], state[9]
+    u_dot, w_dot, q_dot = longitudinal_accelerations(
+        c, state[2], state[3], state[4], state[5], thrust_l, thrust_r, defl_l, defl_r,
+        wind[0], wind[2],
+    )
+    out[0] = state[2]
+    out[1] = state[3]
+    out[2] = u_dot + lumped[0]
+    out[3] = w_dot + lumped[1]
+    out[4] = state[5]
+    out[5] = q_dot + lumped[2]
+    actuator_derivative_row(c, thrust_l, thrust_r, defl_l, defl_r, command, out, 6)
+
+
+@kernel
+def longitudinal_derivative_rows(
+    c: VehicleConstants,
+    states: Array,
+    commands: Array,
+    winds: Array,
+    lumpeds: Array,
+    out: Array,
+) -> None:
+    """:func:`longitudinal_derivative_row` for each row b of (B, ·) arrays."""
+    for b in range(states.shape[0]):
+        longitudinal_derivative_row(c, states[b], commands[b], winds[b], lumpeds[b], out[b])
+
+
+@kernel
+def longitudinal_accelerations_rows(
+    c: VehicleConstants,
+    inputs: Array,
+    out: Array,
+) -> None:
+    """:func:`longitudinal_accelerations` of each row of ``inputs`` (B, 10) = (u, w, θ, q,
+    T_L, T_R, δ_L, δ_R, wind_x, wind_z) into ``out`` (B, 3)."""
+    for b in range(inputs.shape[0]):
+        row = inputs[b]
+        out[b, 0], out[b, 1], out[b, 2] = longitudinal_accelerations(
+            c, row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], row[9])

@@ -8,22 +8,9 @@ achieved (no motor or servo lag): virtual inputs u = (δ, σ_T), T_L = T_R = σ_
 from __future__ import annotations
 
 from stvtol_common.compiled import kernel
-from stvtol_dynamics.kernels.constants import VehicleConstants
+from stvtol_dynamics.kernels.constants import Array, VehicleConstants
+from stvtol_dynamics.kernels.limits import clip
 from stvtol_dynamics.kernels.longitudinal import longitudinal_accelerations
-
-
-@kernel
-def clip(
-    value: float,
-    low: float,
-    high: float,
-) -> float:
-    """``value`` limited to [low, high]; NaN passes through (as ``np.clip``)."""
-    if value < low:
-        return low
-    if value > high:
-        return high
-    return value
 
 
 @kernel
@@ -47,3 +34,18 @@ def nominal_accelerations(
     thrust = clip(throttle, 0.0, 1.0) * c.max_thrust_per_unit
     return longitudinal_accelerations(c, velocity_x, velocity_z, pitch, pitch_rate, thrust,
                                       thrust, deflection, deflection, 0.0, 0.0)
+
+
+@kernel
+def nominal_accelerations_rows(
+    c: VehicleConstants,
+    states: Array,
+    inputs: Array,
+    out: Array,
+) -> None:
+    """:func:`nominal_accelerations` of each row: ``states`` (B, 6) (x, z, u, w, θ, q),
+    ``inputs`` (B, 2) (δ, σ_T), ``out`` (B, 3) (u̇, ẇ, q̇)."""
+    for b in range(states.shape[0]):
+        x = states[b]
+        out[b, 0], out[b, 1], out[b, 2] = nominal_accelerations(
+            c, x[2], x[3], x[4], x[5], inputs[b, 0], inputs[b, 1])
