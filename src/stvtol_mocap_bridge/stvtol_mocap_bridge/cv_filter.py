@@ -10,26 +10,27 @@ with Applications to Tracking and Navigation*, §6.2.2) is
 and the measurement is z = value + v, v ~ N(0, r), H = [1, 0]. Three axes share one 2×2
 covariance because the measurement noise and q are isotropic (the same r and q on every axis),
 so P (..., 2, 2) and the state S (..., 2, 3) (row 0 = value, row 1 = rate, one column per axis)
-carry any leading batch shape. The update uses the Joseph form, which keeps P symmetric
-positive definite for any gain.
+carry any leading batch shape (P symmetric: P[0, 1] serves both off-diagonal terms). The update
+uses the Joseph form, which keeps P symmetric positive definite for any gain.
 
 Why a Kalman filter and not finite differences: with σ = 1 mm and Δt = 5 ms, a first difference
 has a velocity noise of √2·σ/Δt ≈ 0.28 m/s; the filter's steady-state velocity standard deviation
 (:func:`steady_state_covariance`) is an order of magnitude lower at the default q, at the cost of
 a lag that q sets (tests state both).
 
-:class:`AxesFilter` is the same filter for one stream (one (2, 3) state, one 2×2 covariance) in
-Python floats, with the matrix products written out: a per-sample numpy call on 2×2 matrices
-costs microseconds where the closed form costs tenths of one.
+The filter itself is one compiled kernel pair (``kernels.cv_filter``: :func:`predict` and
+:func:`update` here pack the arrays into its blocks and call its rows kernels); the bridge's
+estimator calls the same kernels per stream. The rest of this module is the offline analysis
+(steady state, noise figures) in scipy.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import solve_discrete_are
+
+from stvtol_mocap_bridge.kernels import cv_filter as kernels
 
 
 def transition(dt: ArrayLike) -> NDArray[np.float64]:
@@ -52,15 +53,41 @@ def process_noise(dt: ArrayLike, acceleration_psd: float) -> NDArray[np.float64]
     return acceleration_psd * q
 
 
+def _blocks(state: NDArray[np.float64], covariance: NDArray[np.float64]
+            ) -> tuple[NDArray[np.float64], tuple[int, ...]]:
+    """(..., 2, 3) states and (..., 2, 2) covariances → (B, 9) kernel blocks, leading shape."""
+    state = np.asarray(state, dtype=np.float64)
+    covariance = np.asarray(covariance, dtype=np.float64)
+    shape = np.broadcast_shapes(state.shape[:-2], covariance.shape[:-2])
+    blocks = np.empty(shape + (kernels.BLOCK_SIZE,))
+    blocks[..., kernels.VALUE:kernels.VALUE + 3] = state[..., 0, :]
+    blocks[..., kernels.RATE:kernels.RATE + 3] = state[..., 1, :]
+    blocks[..., kernels.P_VV] = covariance[..., 0, 0]
+    blocks[..., kernels.P_VR] = covariance[..., 0, 1]
+    blocks[..., kernels.P_RR] = covariance[..., 1, 1]
+    return blocks.reshape(-1, kernels.BLOCK_SIZE), shape
+
+
+def _unblock(blocks: NDArray[np.float64], shape: tuple[int, ...]
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(B, 9) kernel blocks → (..., 2, 3) states and (..., 2, 2) covariances."""
+    blocks = blocks.reshape(shape + (kernels.BLOCK_SIZE,))
+    state = np.stack([blocks[..., kernels.VALUE:kernels.VALUE + 3],
+                      blocks[..., kernels.RATE:kernels.RATE + 3]], axis=-2)
+    p_vv, p_vr, p_rr = (blocks[..., i] for i in (kernels.P_VV, kernels.P_VR, kernels.P_RR))
+    covariance = np.stack([np.stack([p_vv, p_vr], -1), np.stack([p_vr, p_rr], -1)], axis=-2)
+    return state, covariance
+
+
 def predict(
     state: NDArray[np.float64], covariance: NDArray[np.float64], dt: ArrayLike,
     acceleration_psd: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Time update: S⁻ = F S, P⁻ = F P Fᵀ + Q."""
-    f = transition(dt)
-    predicted_state = f @ state
-    predicted_cov = f @ covariance @ np.swapaxes(f, -1, -2) + process_noise(dt, acceleration_psd)
-    return predicted_state, predicted_cov
+    """Time update: S⁻ = F S, P⁻ = F P Fᵀ + Q (``kernels.cv_filter.cv_predict``)."""
+    blocks, shape = _blocks(state, covariance)
+    dts = np.ascontiguousarray(np.broadcast_to(np.asarray(dt, dtype=np.float64), shape).ravel())
+    kernels.cv_predict_rows(blocks, dts, float(acceleration_psd))
+    return _unblock(blocks, shape)
 
 
 def update(
@@ -69,79 +96,14 @@ def update(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Measurement update with innovation ``residual`` = z − H S⁻ (shape (..., 3)).
 
-    K = P⁻Hᵀ/(H P⁻ Hᵀ + r); S⁺ = S⁻ + K·residual; P⁺ = (I − KH) P⁻ (I − KH)ᵀ + K r Kᵀ.
+    K = P⁻Hᵀ/(H P⁻ Hᵀ + r); S⁺ = S⁻ + K·residual; P⁺ = (I − KH) P⁻ (I − KH)ᵀ + K r Kᵀ
+    (``kernels.cv_filter.cv_update``).
     """
-    innovation_var = covariance[..., 0, 0] + measurement_variance
-    gain = covariance[..., :, 0] / innovation_var[..., None]  # (..., 2)
-    new_state = state + gain[..., :, None] * np.asarray(residual, dtype=float)[..., None, :]
-    i_kh = np.broadcast_to(np.eye(2), covariance.shape).copy()
-    i_kh[..., :, 0] -= gain
-    new_cov = i_kh @ covariance @ np.swapaxes(i_kh, -1, -2)
-    new_cov += measurement_variance * gain[..., :, None] * gain[..., None, :]
-    return new_state, new_cov
-
-
-class AxesFilter:
-    """:func:`predict` / :func:`update` for one stream of three axes, in Python floats.
-
-    State: ``value`` and ``rate`` (three floats each, one per axis; row 0 and row 1 of the (2, 3)
-    state), covariance P = [[p_vv, p_vr], [p_vr, p_rr]] shared by the axes. With F and Q as in
-    the module docstring, the products written out are
-
-        predict:  value ← value + Δt·rate
-                  p_vv ← (p_vv + Δt p_vr) + (p_vr + Δt p_rr) Δt + q Δt³/3
-                  p_vr ← p_vr + Δt p_rr + q Δt²/2,    p_rr ← p_rr + q Δt
-        update:   K = (p_vv, p_vr)/(p_vv + r);  value += K₀·residual, rate += K₁·residual
-                  P ← (I − KH) P (I − KH)ᵀ + r K Kᵀ  (Joseph form), with I − KH = [[1 − K₀, 0],
-                  [−K₁, 1]]
-
-    (tested against the array functions, which it equals to rounding).
-    """
-
-    __slots__ = ("value", "rate", "p_vv", "p_vr", "p_rr")
-
-    def __init__(self, value: Sequence[float], measurement_variance: float,
-                 rate_std: float) -> None:
-        """(Re)start from one measurement: rate 0, P = :func:`initial_covariance`."""
-        self.value = [float(v) for v in value]
-        self.rate = [0.0, 0.0, 0.0]
-        self.p_vv = float(measurement_variance)
-        self.p_vr = 0.0
-        self.p_rr = float(rate_std) ** 2
-
-    @property
-    def state(self) -> NDArray[np.float64]:
-        """The (2, 3) state (row 0 value, row 1 rate)."""
-        return np.array([self.value, self.rate])
-
-    @property
-    def covariance(self) -> NDArray[np.float64]:
-        """The 2×2 covariance P."""
-        return np.array([[self.p_vv, self.p_vr], [self.p_vr, self.p_rr]])
-
-    def predict(self, dt: float, acceleration_psd: float) -> None:
-        """Time update over Δt [s]: S ← F S, P ← F P Fᵀ + Q."""
-        p_vv, p_vr, p_rr = self.p_vv, self.p_vr, self.p_rr
-        self.value = [v + dt * r for v, r in zip(self.value, self.rate, strict=True)]
-        self.p_vv = ((p_vv + dt * p_vr) + (p_vr + dt * p_rr) * dt
-                     + acceleration_psd * (dt**3 / 3.0))
-        self.p_vr = p_vr + dt * p_rr + acceleration_psd * (dt**2 / 2.0)
-        self.p_rr = p_rr + acceleration_psd * dt
-
-    def update(self, residual: Sequence[float], measurement_variance: float) -> None:
-        """Measurement update with the innovation ``residual`` = z − value (three floats)."""
-        p_vv, p_vr, p_rr = self.p_vv, self.p_vr, self.p_rr
-        gain_value = p_vv / (p_vv + measurement_variance)
-        gain_rate = p_vr / (p_vv + measurement_variance)
-        self.value = [v + gain_value * e for v, e in zip(self.value, residual, strict=True)]
-        self.rate = [r + gain_rate * e for r, e in zip(self.rate, residual, strict=True)]
-        keep = 1.0 - gain_value
-        # Row 1 of (I − KH) P; then the products with (I − KH)ᵀ, plus r K Kᵀ.
-        cross = p_vr - gain_rate * p_vv
-        self.p_vv = keep * keep * p_vv + measurement_variance * gain_value * gain_value
-        self.p_vr = keep * cross + measurement_variance * gain_value * gain_rate
-        self.p_rr = (-gain_rate * cross + (p_rr - gain_rate * p_vr)
-                     + measurement_variance * gain_rate * gain_rate)
+    blocks, shape = _blocks(state, covariance)
+    residuals = np.ascontiguousarray(
+        np.broadcast_to(np.asarray(residual, dtype=np.float64), shape + (3,)).reshape(-1, 3))
+    kernels.cv_update_rows(blocks, residuals, float(measurement_variance))
+    return _unblock(blocks, shape)
 
 
 def initial_covariance(measurement_variance: float, rate_std: float) -> NDArray[np.float64]:

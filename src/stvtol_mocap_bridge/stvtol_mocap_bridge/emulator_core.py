@@ -21,32 +21,28 @@ Randomness: one ``numpy.random.Generator`` per batch row, seeded from that row's
 capture consumes the same fixed number of variates from each row's generator (9 normals,
 2 uniforms) whatever happens, so row i of a batch is exactly the run of seed i alone.
 
-Speed: the model is written once on pose components (``mocap_frames.Component``): Python floats
-for a single run (the ROS node: no numpy arithmetic, only the draws), batch columns
-otherwise, with the same IEEE-754 operations in the same order — so a batch row stays
-bit-identical to its seed alone. The composition with the noise is the closed-form Hamilton
-product (``mocap_frames.quaternion_product``); Exp is scipy's ``Rotation.from_rotvec``.
+The arithmetic of a capture is one compiled kernel (``kernels.emulator.capture_rows``, with
+Exp as scipy's ``Rotation.from_rotvec`` and the frame map of ``kernels.frames``), called for a
+batch and for a single run (B = 1) alike; the draws, the schedules and the release queue are
+Python bookkeeping here.
 """
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
-from stvtol_mocap_bridge.mocap_frames import (
-    Component,
-    MocapFrame,
-    component_sqrt,
-    component_where,
-    ned_to_mocap_components,
-    quaternion_product,
+from stvtol_mocap_bridge.kernels.emulator import (
+    NORMALS,
+    UNIFORMS,
+    EmulatorConstants,
+    capture_rows,
 )
+from stvtol_mocap_bridge.mocap_frames import MocapFrame, frame_maps
 
 NANOSECONDS_PER_SECOND = 1_000_000_000
 
@@ -92,6 +88,13 @@ class EmulatorConfig:
                     f"emulator setting 'dropout_windows_s' has window [{start}, {end}): "
                     "need finite start <= end")
 
+    def constants(self) -> EmulatorConstants:
+        """The numbers the capture kernel uses."""
+        return EmulatorConstants(
+            float(self.position_noise_m), float(self.attitude_noise_rad),
+            float(self.dropout_probability), float(self.outlier_probability),
+            float(self.outlier_magnitude_m))
+
 
 def dropout_windows_from_flat(values: Sequence[float]) -> tuple[tuple[float, float], ...]:
     """[s0, e0, s1, e1, …] → ((s0, e0), …); zero-length windows (s = e) are dropped.
@@ -127,6 +130,9 @@ class MocapEmulator:
         if not seed_list:
             raise ValueError("MocapEmulator needs at least one seed")
         self.generators = [np.random.default_rng(seed) for seed in seed_list]
+        self._constants = config.constants()
+        maps = frame_maps(config.frame)
+        self._world_inverse, self._backward = maps.world_inverse, maps.backward
         self._pending: deque[MocapSample] = deque()
         self._next_outlier = 0
         self.captures = 0
@@ -157,66 +163,41 @@ class MocapEmulator:
     ) -> MocapSample:
         config = self.config
         batch = self.batch_size
-        position = _components(position_ned, batch, 3)
-        quaternion = _components(quaternion_frd_ned, batch, 4)
-        # scipy's Rotation.from_quat, which the array path used, refuses a zero, NaN or Inf
-        # quaternion: so does this one (every component finite, not all zero).
-        if batch == 1:
-            valid = all(map(math.isfinite, quaternion)) and any(quaternion)
-        else:
-            stacked = np.stack(quaternion)
-            valid = bool(np.all(np.isfinite(stacked)) and np.all(np.any(stacked != 0.0, axis=0)))
-        if not valid:
+        position = _rows(position_ned, batch, 3)
+        quaternion = _rows(quaternion_frd_ned, batch, 4)
+        # scipy's Rotation.from_quat, which the model composed with, refuses a zero, NaN or Inf
+        # quaternion: so does this (every component finite, not all zero, in every row).
+        if not (np.isfinite(quaternion).all() and (quaternion != 0.0).any(axis=1).all()):
             raise ValueError("Found zero, NaN or Inf norm quaternions in the true attitude")
-        draws = [(g.standard_normal(9), g.random(2)) for g in self.generators]
-        if batch == 1:
-            normals: list[Component] = draws[0][0].tolist()
-            uniforms: list[Component] = draws[0][1].tolist()
-        else:
-            normals = list(np.stack([n for n, _ in draws], axis=1))  # 9 columns of (B,)
-            uniforms = list(np.stack([u for _, u in draws], axis=1))  # 2 columns of (B,)
+        # Every capture draws 9 normals then 2 uniforms from each row's generator.
+        normals = np.empty((batch, NORMALS))
+        uniforms = np.empty((batch, UNIFORMS))
+        for row, generator in enumerate(self.generators):
+            generator.standard_normal(out=normals[row])
+            generator.random(out=uniforms[row])
         self.captures += 1
 
         time_s = stamp_ns / NANOSECONDS_PER_SECOND
         scheduled_drop = any(start <= time_s < end for start, end in config.dropout_windows_s)
-        delivered = (uniforms[0] >= config.dropout_probability) & (not scheduled_drop)
         scheduled_outlier = False
         times = config.outlier_times_s
         while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
             scheduled_outlier = True
             self._next_outlier += 1
-        outlier = (uniforms[1] < config.outlier_probability) | scheduled_outlier
-
-        d_x, d_y, d_z = normals[6:9]
-        direction_norm = component_sqrt(d_x * d_x + d_y * d_y + d_z * d_z)
-        noisy_position = [
-            p + config.position_noise_m * n
-            + component_where(outlier, config.outlier_magnitude_m * (d / direction_norm), 0.0)
-            for p, n, d in zip(position, normals[0:3], normals[6:9], strict=True)]
-        rotvec = [config.attitude_noise_rad * n for n in normals[3:6]]
-        attitude_noise = Rotation.from_rotvec(rotvec if batch == 1 else np.stack(rotvec, axis=1))
-        noise_quaternion = attitude_noise.as_quat()
-        noisy_attitude = quaternion_product(
-            quaternion, noise_quaternion.tolist() if batch == 1 else list(noise_quaternion.T))
-        position_mocap, quaternion_mocap = ned_to_mocap_components(
-            noisy_position, noisy_attitude, config.frame)
+        out_position = np.empty((batch, 3))
+        out_quaternion = np.empty((batch, 4))
+        delivered = np.empty(batch, dtype=np.bool_)
+        outlier = np.empty(batch, dtype=np.bool_)
+        capture_rows(self._constants, self._world_inverse, self._backward, position, quaternion,
+                     normals, uniforms, scheduled_drop, scheduled_outlier, out_position,
+                     out_quaternion, delivered, outlier)
         return MocapSample(
-            capture_tick=int(tick), stamp_ns=int(stamp_ns),
-            position=_rows(position_mocap, batch), quaternion_xyzw=_rows(quaternion_mocap, batch),
-            delivered=np.atleast_1d(delivered), outlier=np.atleast_1d(outlier),
+            capture_tick=int(tick), stamp_ns=int(stamp_ns), position=out_position,
+            quaternion_xyzw=out_quaternion, delivered=delivered, outlier=outlier,
         )
 
 
-def _components(values: ArrayLike, batch: int, width: int) -> list[Component]:
-    """The ``width`` columns of a (B, width) input (or one that broadcasts to it): floats when
-    B = 1, else arrays of (B,)."""
-    array = np.asarray(values, dtype=float)
-    if batch == 1 and array.shape == (width,):
-        return array.tolist()
-    array = np.broadcast_to(array, (batch, width))
-    return array[0].tolist() if batch == 1 else list(array.T)
-
-
-def _rows(components: Sequence[Component], batch: int) -> NDArray[np.float64]:
-    """Components back to (B, n) rows."""
-    return np.array([components]) if batch == 1 else np.stack(components, axis=1)
+def _rows(values: ArrayLike, batch: int, width: int) -> NDArray[np.float64]:
+    """A (B, width) float64 C array of an input that broadcasts to it."""
+    return np.ascontiguousarray(
+        np.broadcast_to(np.asarray(values, dtype=np.float64), (batch, width)))

@@ -1,4 +1,4 @@
-"""The batched bridge estimator equals the single-stream estimator row by row."""
+"""The batched bridge estimator equals the single-stream estimator row by row, bit for bit."""
 
 from __future__ import annotations
 
@@ -18,7 +18,6 @@ def test_batch_rows_match_single_estimators_with_dropouts_outliers_and_resets():
         dropout_windows_s=((0.5, 0.9),)), list(range(rows)))
     batch = BatchPoseEstimator(config, rows)
     singles = [MocapPoseEstimator(config) for _ in range(rows)]
-    largest = 0.0
     verdicts = set()
     for k in range(300):
         t = k * 0.005
@@ -37,16 +36,18 @@ def test_batch_rows_match_single_estimators_with_dropouts_outliers_and_resets():
                                                       sample.quaternion_xyzw[i])
                 assert VERDICTS[out.verdict[i]] == verdict
                 verdicts.add(verdict.value)
+                assert out.accepted[i] == (estimate is not None)
                 if estimate is not None:
+                    # One kernel for the batch and the single stream: equal bit for bit.
                     for a, b in ((estimate.position_ned, out.position_ned[i]),
+                                 (estimate.velocity_ned, out.velocity_ned[i]),
                                  (estimate.velocity_body, out.velocity_body[i]),
                                  (estimate.angular_rate_body, out.angular_rate_body[i]),
                                  (estimate.quaternion_frd_ned, out.quaternion_frd_ned[i])):
-                        largest = max(largest, float(np.max(np.abs(a - b))))
+                        assert np.array_equal(a, b)
     # The scenario exercised the reset (after the 0.4 s window), jump and normal paths.
     assert {"accepted", "reset", "jump"} <= verdicts
-    # Round-off only (the single estimator multiplies 2×2 matrices with BLAS).
-    assert largest < 1e-12
     for i, single in enumerate(singles):
-        assert batch.counts["dropouts"][i] == single.counters.dropouts
-        assert batch.counts["rejected"][i] == single.counters.rejected
+        counters = single.counters
+        for name in ("received", "accepted", "resets", "dropouts", "rejected"):
+            assert batch.counts[name][i] == getattr(counters, name), name

@@ -1,9 +1,11 @@
-"""Constant-velocity Kalman filter: exactness, Riccati steady state, batching, noise figures."""
+"""Constant-velocity Kalman filter: exactness, matrix-form reference, Riccati steady state,
+batching, noise figures."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from mocap_reference import kalman_predict, kalman_update
 
 from stvtol_mocap_bridge import cv_filter
 
@@ -38,7 +40,7 @@ def test_covariance_converges_to_riccati_solution():
     assert np.allclose(cov, cov.T)
 
 
-def test_batched_update_equals_single_updates():
+def test_batched_update_equals_single_updates_bit_for_bit():
     rng = np.random.default_rng(1)
     states = rng.normal(size=(4, 2, 3))
     a = rng.normal(size=(4, 2, 2))
@@ -50,8 +52,8 @@ def test_batched_update_equals_single_updates():
     for i in range(4):
         prior, prior_cov = cv_filter.predict(states[i], covs[i], dts[i], Q)
         state, cov = cv_filter.update(prior, prior_cov, residuals[i], R)
-        np.testing.assert_allclose(batch_state[i], state, rtol=1e-12)
-        np.testing.assert_allclose(batch_cov[i], cov, rtol=1e-12)
+        # One kernel for a row and for a batch: equal bit for bit.
+        assert np.array_equal(batch_state[i], state) and np.array_equal(batch_cov[i], cov)
 
 
 def test_noise_only_velocity_error_matches_lyapunov_prediction():
@@ -80,19 +82,22 @@ def test_constant_acceleration_lag_matches_prediction():
     assert error < 0.0
 
 
-def test_axes_filter_equals_the_array_functions():
-    # The per-stream filter in Python floats (the bridge's path) against predict/update on one
-    # (2, 3) state: same equations, equal to rounding (rtol 1e-12), over varied Δt, q and r.
+def test_filter_equals_the_matrix_form_kalman_filter_on_a_seeded_series():
+    # The compiled filter (products written out, shared P) against a test-local Kalman filter in
+    # matrix form (mocap_reference.kalman_*: F, Q, H matrices, NumPy products), per axis, over
+    # varied Δt, q and r on a seeded noisy series. Rounding only: rtol 1e-12 (atol 1e-15 for
+    # the near-zero rates at the start).
     rng = np.random.default_rng(2)
-    for dt in (0.005, 0.01, 0.0033, 0.2):
-        axes = cv_filter.AxesFilter(rng.normal(size=3), R, 0.7)
-        state = np.vstack([axes.value, np.zeros(3)])
-        cov = cv_filter.initial_covariance(R, 0.7)
-        for _ in range(50):
-            residual = rng.normal(scale=0.01, size=3)
-            state, cov = cv_filter.predict(state, cov, dt, Q)
-            state, cov = cv_filter.update(state, cov, residual, R)
-            axes.predict(dt, Q)
-            axes.update(residual.tolist(), R)
-            np.testing.assert_allclose(axes.state, state, rtol=1e-12, atol=1e-15)
-            np.testing.assert_allclose(axes.covariance, cov, rtol=1e-12)
+    for dt, q, r in ((0.005, Q, R), (0.01, 3.0, 4e-6), (0.0033, 0.05, 1e-4), (0.2, Q, R)):
+        series = np.cumsum(rng.normal(scale=0.01, size=(60, 3)), axis=0)
+        state = np.vstack([series[0], np.zeros(3)])
+        cov = cv_filter.initial_covariance(r, 0.7)
+        reference_state, reference_cov = state.copy(), cov.copy()
+        for z in series[1:]:
+            state, cov = cv_filter.predict(state, cov, dt, q)
+            state, cov = cv_filter.update(state, cov, z - state[0], r)
+            reference_state, reference_cov = kalman_predict(reference_state, reference_cov, dt,
+                                                            q)
+            reference_state, reference_cov = kalman_update(reference_state, reference_cov, z, r)
+            np.testing.assert_allclose(state, reference_state, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(cov, reference_cov, rtol=1e-12)

@@ -1,21 +1,24 @@
-"""Frame algebra ENU / Y-up mocap ↔ NED/FRD on known poses (expected values derived by hand)."""
+"""Frame algebra ENU / Y-up mocap ↔ NED/FRD on known poses (expected values derived by hand), and
+the compiled maps and quaternion kernels against scipy ``Rotation``."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from mocap_reference import reference_mocap_to_ned, reference_ned_to_mocap
 from scipy.spatial.transform import Rotation
 
 from stvtol_common.frames import pitch_to_quaternion, quaternion_to_pitch
-from stvtol_mocap_bridge.mocap_frames import (
-    canonical_quaternion,
-    mocap_to_ned,
-    mocap_to_ned_components,
-    ned_to_mocap,
-    ned_to_mocap_components,
-    normalised_quaternion,
+from stvtol_mocap_bridge.kernels.quaternion import (
+    canonical,
+    normalised,
     quaternion_product,
+    quaternion_to_matrix,
+    quaternion_to_rotvec,
+    rotvec_to_quaternion,
+    scipy_canonical,
 )
+from stvtol_mocap_bridge.mocap_frames import mocap_to_ned, ned_to_mocap
 
 S45 = np.sqrt(0.5)
 
@@ -99,36 +102,60 @@ def test_unknown_frame_is_refused():
 
 
 @pytest.mark.parametrize("frame", ["enu", "yup"])
-def test_component_functions_are_bit_identical_to_the_array_functions(frame):
-    # The per-sample paths (Python floats) and batch columns must give exactly what the array
-    # functions give, so the estimator and emulator nodes agree with the batch cores bit for bit.
+def test_frame_maps_equal_scipy_rotation_compositions(frame):
+    # The compiled maps (4×4 matrix on the components) against the maps written with scipy
+    # Rotation matrices, W·R(q)·B and Wᵀ·R(q)·Bᵀ (mocap_reference, no shared code), on random
+    # poses with non-unit quaternions. Rounding only: 1e-14.
     rng = np.random.default_rng(8)
     positions = rng.normal(size=(200, 3))
-    quaternions = Rotation.random(200, rng=rng).as_quat() * rng.uniform(0.5, 2.0, (200, 1))
-    for array_function, component_function in ((mocap_to_ned, mocap_to_ned_components),
-                                               (ned_to_mocap, ned_to_mocap_components)):
-        p_ref, q_ref = array_function(positions, quaternions, frame)
-        p_col, q_col = component_function(list(positions.T), list(quaternions.T), frame)
-        np.testing.assert_array_equal(np.stack(p_col, axis=1), p_ref)
-        np.testing.assert_array_equal(np.stack(q_col, axis=1), q_ref)
-        for i in range(0, 200, 7):
-            p_one, q_one = component_function(positions[i].tolist(), quaternions[i].tolist(),
-                                              frame)
-            assert all(type(c) is float for c in p_one + q_one)
-            np.testing.assert_array_equal(p_one, p_ref[i])
-            np.testing.assert_array_equal(q_one, q_ref[i])
+    unit = Rotation.random(200, rng=rng).as_quat()
+    quaternions = unit * rng.uniform(0.5, 2.0, (200, 1))
+    for function, reference in ((mocap_to_ned, reference_mocap_to_ned),
+                                (ned_to_mocap, reference_ned_to_mocap)):
+        p, q = function(positions, quaternions, frame)
+        p_ref, q_ref = reference(positions, unit, frame)
+        np.testing.assert_allclose(p, p_ref, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(q, q_ref, rtol=0, atol=1e-14)
+        assert np.all(q[:, 3] >= 0.0)
 
 
-def test_quaternion_product_is_scipys_composition():
-    # Closed-form Hamilton product against scipy's Rotation composition (which normalises):
-    # equal to rounding, 1e-15 on unit quaternions.
+@pytest.mark.parametrize("frame", ["enu", "yup"])
+def test_batch_rows_equal_single_poses_bit_for_bit(frame):
+    rng = np.random.default_rng(3)
+    positions = rng.normal(size=(50, 3))
+    quaternions = Rotation.random(50, rng=rng).as_quat()
+    for function in (mocap_to_ned, ned_to_mocap):
+        p_batch, q_batch = function(positions, quaternions, frame)
+        for i in range(0, 50, 7):
+            p_one, q_one = function(positions[i], quaternions[i].tolist(), frame)
+            assert p_one.shape == (3,) and q_one.shape == (4,)
+            assert np.array_equal(p_one, p_batch[i]) and np.array_equal(q_one, q_batch[i])
+
+
+def test_quaternion_kernels_equal_scipy():
+    # The compiled quaternion algebra against scipy Rotation: product (composition, which
+    # normalises), Exp (from_rotvec, small and large angles), Log (as_rotvec), R(q) (as_matrix)
+    # and scipy's canonical sign. Rounding only: 1e-15 (Log: 1e-14, angles up to π).
     rng = np.random.default_rng(9)
     p = Rotation.random(300, rng=rng)
     q = Rotation.random(300, rng=rng)
-    expected = (p * q).as_quat()
-    columns = quaternion_product(list(p.as_quat().T), list(q.as_quat().T))
-    np.testing.assert_allclose(np.stack(columns, axis=1), expected, rtol=0, atol=1e-15)
-    one = quaternion_product(p.as_quat()[0].tolist(), q.as_quat()[0].tolist())
-    np.testing.assert_allclose(normalised_quaternion(one), expected[0], rtol=0, atol=1e-15)
-    canonical = np.stack(canonical_quaternion(columns), axis=1)
-    np.testing.assert_allclose(canonical, (p * q).as_quat(canonical=True), rtol=0, atol=1e-15)
+    rotvecs = np.concatenate([rng.normal(scale=1e-4, size=(100, 3)),
+                              Rotation.random(200, rng=rng).as_rotvec()])
+    for i in range(300):
+        a, b = tuple(p.as_quat()[i]), tuple(q.as_quat()[i])
+        np.testing.assert_allclose(normalised(quaternion_product(a, b)), (p[i] * q[i]).as_quat(),
+                                   rtol=0, atol=1e-15)
+        np.testing.assert_allclose(canonical(quaternion_product(a, b)),
+                                   (p[i] * q[i]).as_quat(canonical=True), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(rotvec_to_quaternion(tuple(rotvecs[i])),
+                                   Rotation.from_rotvec(rotvecs[i]).as_quat(), rtol=0,
+                                   atol=1e-15)
+        np.testing.assert_allclose(quaternion_to_rotvec(a), p[i].as_rotvec(), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(np.reshape(quaternion_to_matrix(a), (3, 3)), p[i].as_matrix(),
+                                   rtol=0, atol=1e-15)
+        negated = tuple(-c for c in a)
+        np.testing.assert_array_equal(scipy_canonical(negated), p[i].as_quat(canonical=True))
+    # w = 0: the first nonzero of x, y, z decides the sign, as in scipy.
+    for edge in ((0.0, -0.6, 0.8, 0.0), (-1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0)):
+        np.testing.assert_array_equal(scipy_canonical(edge),
+                                      Rotation.from_quat(edge).as_quat(canonical=True))

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mocap_reference import ReferenceEstimator
 from scipy.spatial.transform import Rotation
 
 from stvtol_common.frames import pitch_to_quaternion
 from stvtol_mocap_bridge import cv_filter
 from stvtol_mocap_bridge.emulator_core import EmulatorConfig, MocapEmulator
-from stvtol_mocap_bridge.mocap_frames import mocap_to_ned, ned_to_mocap
+from stvtol_mocap_bridge.mocap_frames import ned_to_mocap
 from stvtol_mocap_bridge.pose_estimator import EstimatorConfig, MocapPoseEstimator, Verdict
 
 PERIOD_NS = 5_000_000  # 200 Hz
@@ -192,61 +193,15 @@ def test_invalid_settings_name_the_key(key, value):
         EstimatorConfig(**{key: value})
 
 
-class ReferenceEstimator:
-    """The estimator's filter done the straightforward way — scipy ``Rotation`` objects composed
-    per sample and the array ``cv_filter`` functions — for clean streams (no rejections)."""
-
-    def __init__(self, config: EstimatorConfig) -> None:
-        self.config = config
-        self.stamp_ns = None
-
-    def update(self, stamp_ns, position_mocap, quaternion_mocap):
-        config = self.config
-        q = np.asarray(quaternion_mocap, dtype=float)
-        position, quaternion = mocap_to_ned(position_mocap, q / np.linalg.norm(q), config.frame)
-        measured = Rotation.from_quat(quaternion)
-        dt = None if self.stamp_ns is None else (stamp_ns - self.stamp_ns) / 1e9
-        self.stamp_ns = stamp_ns
-        if dt is None or dt > config.reset_gap_s:
-            self.state = np.vstack([position, np.zeros(3)])
-            self.cov = cv_filter.initial_covariance(config.position_noise_m**2,
-                                                    config.initial_velocity_std_mps)
-            self.attitude, self.rate = measured, np.zeros(3)
-            self.att_cov = cv_filter.initial_covariance(config.attitude_noise_rad**2,
-                                                        config.initial_angular_rate_std_radps)
-        else:
-            prior, prior_cov = cv_filter.predict(self.state, self.cov, dt, config.acceleration_psd)
-            self.state, self.cov = cv_filter.update(prior, prior_cov, position - prior[0],
-                                                    config.position_noise_m**2)
-            predicted = self.attitude * Rotation.from_rotvec(self.rate * dt)
-            prior_att = np.vstack([np.zeros(3), self.rate])
-            _, prior_att_cov = cv_filter.predict(prior_att, self.att_cov, dt,
-                                                 config.angular_acceleration_psd)
-            innovation = (predicted.inv() * measured).as_rotvec()
-            posterior, self.att_cov = cv_filter.update(prior_att, prior_att_cov, innovation,
-                                                       config.attitude_noise_rad**2)
-            self.attitude = predicted * Rotation.from_rotvec(posterior[0])
-            self.rate = posterior[1]
-        return {
-            "position_ned": position, "quaternion_frd_ned": quaternion,
-            "filtered_position_ned": self.state[0],
-            "filtered_quaternion_frd_ned": self.attitude.as_quat(canonical=True),
-            "velocity_ned": self.state[1],
-            "velocity_body": measured.as_matrix().T @ self.state[1],
-            "angular_rate_body": self.rate,
-            "filtered_pose_covariance": np.diag([self.cov[0, 0]] * 3 + [self.att_cov[0, 0]] * 3),
-            "twist_covariance": np.diag([self.cov[1, 1]] * 3 + [self.att_cov[1, 1]] * 3),
-        }
-
-
 @pytest.mark.parametrize("frame", ["enu", "yup"])
 def test_estimates_equal_the_straightforward_scipy_computation(frame):
-    # The estimator works in Python floats with the closed-form quaternion product and a few
-    # scipy Exp/Log maps; the reference composes Rotation objects as the equations read. Random
-    # motion (up to ±1.5 rad, rates to 3 rad/s) with emulator noise, random dropouts (irregular
-    # gaps: the cached Exp(ω Δt) serves equal gaps, the others build their own), non-unit input
-    # quaternions and a long gap (reset). Tolerance 1e-12 absolute: rounding only (the largest
-    # differences, ≈ 5e-14, are in the rates, where the filter gain amplifies rounding).
+    # The estimator is the compiled kernel (closed-form quaternion product, Exp/Log, the written
+    # out filter); the reference (mocap_reference.py, no shared code) composes scipy Rotation
+    # objects and runs the matrix-form Kalman filter as the equations read. Random motion (up
+    # to ±1.5 rad, rates to 3 rad/s) with emulator noise, random dropouts (irregular gaps),
+    # non-unit input quaternions and a long gap (reset). Tolerance 1e-12 absolute: rounding
+    # only (the largest differences, ≈ 5e-14, are in the rates, where the filter gain amplifies
+    # rounding).
     rng = np.random.default_rng(5)
     config = EstimatorConfig(frame=frame, max_angular_rate_radps=50.0)
     estimator, reference = MocapPoseEstimator(config), ReferenceEstimator(config)
@@ -268,3 +223,14 @@ def test_estimates_equal_the_straightforward_scipy_computation(frame):
                 largest = max(largest, float(np.max(np.abs(getattr(estimate, name) - expected))))
     assert estimator.counters.resets == 2 and estimator.counters.gaps > 20
     assert largest < 1e-12, largest
+
+
+def test_kernel_verdict_codes_are_the_verdict_order():
+    # The kernel returns ints; the Python layer reads them as indices into tuple(Verdict).
+    from stvtol_mocap_bridge.kernels import estimator as kernel
+
+    codes = {Verdict.ACCEPTED: kernel.ACCEPTED, Verdict.RESET: kernel.RESET,
+             Verdict.DUPLICATE_STAMP: kernel.DUPLICATE_STAMP,
+             Verdict.OUT_OF_ORDER: kernel.OUT_OF_ORDER, Verdict.NON_FINITE: kernel.NON_FINITE,
+             Verdict.BAD_QUATERNION: kernel.BAD_QUATERNION, Verdict.JUMP: kernel.JUMP}
+    assert [codes[v] for v in Verdict] == list(range(len(Verdict)))

@@ -1,0 +1,6 @@
+"""Make the independent references (mocap_reference.py) importable from this directory."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
