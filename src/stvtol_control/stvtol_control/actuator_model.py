@@ -13,11 +13,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_control.kernels.actuators import ActuatorConstants, actuator_rows
+from stvtol_control.rows import as_rows
+
 Array = NDArray[np.float64]
 
 
 class ActuatorModel:
-    """Batch (δ, σ_T) actuator state; τ = 0 means an ideal actuator (u_a = command)."""
+    """Batch (δ, σ_T) actuator state; τ = 0 means an ideal actuator (u_a = command). One step
+    is :func:`stvtol_control.kernels.actuators.actuator_rows`."""
 
     def __init__(self, servo_time_constant: float, motor_time_constant: float,
                  servo_max_rate: float, dt: float, initial: ArrayLike) -> None:
@@ -30,17 +34,25 @@ class ActuatorModel:
         taus = np.array([servo_time_constant, motor_time_constant])
         self.decay = np.where(taus > 0.0, np.exp(-dt / np.where(taus > 0, taus, 1.0)), 0.0)
         self.max_step = servo_max_rate * dt
-        self.state: Array = np.array(initial, dtype=float)
+        self.constants = ActuatorConstants(float(self.decay[0]), float(self.decay[1]),
+                                           float(self.max_step))
+        self.state = initial
+
+    @property
+    def state(self) -> Array:
+        """(δ_a [rad], σ_a), shape batch + (2,) (C-contiguous float64, updated in place)."""
+        return self._state
+
+    @state.setter
+    def state(self, value: ArrayLike) -> None:
+        self._state = np.array(value, dtype=np.float64, order="C", copy=True)
 
     def reset(self, value: ArrayLike) -> None:
         """Actuators at rest at ``value``."""
-        self.state = np.array(value, dtype=float)
+        self.state = value
 
     def step(self, command: ArrayLike) -> Array:
         """Advance one period with ``command`` held; returns the new (δ_a, σ_a)."""
-        c = np.asarray(command, dtype=float)
-        target = c + (self.state - c) * self.decay
-        change = target - self.state
-        change[..., 0] = np.clip(change[..., 0], -self.max_step, self.max_step)
-        self.state = self.state + change
-        return self.state.copy()
+        shape = self._state.shape[:-1]
+        actuator_rows(self.constants, as_rows(command, shape, 2), self._state.reshape(-1, 2))
+        return self._state.copy()

@@ -13,6 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_control.kernels.allocation import LimitConstants, allocate_rows
+from stvtol_control.rows import as_rows
+
 Array = NDArray[np.float64]
 
 
@@ -33,6 +36,12 @@ class ActuatorLimits:
             raise ValueError(f"throttle range [{self.min_throttle}, {self.max_throttle}] must "
                              "satisfy 0 ≤ min < max ≤ 1")
 
+    @property
+    def constants(self) -> LimitConstants:
+        """The kernels' parameters."""
+        return LimitConstants(float(self.max_deflection), float(self.min_throttle),
+                              float(self.max_throttle))
+
 
 @dataclass(frozen=True)
 class Allocation:
@@ -46,26 +55,18 @@ class Allocation:
 
 def allocate(longitudinal: ArrayLike, lateral: ArrayLike | None,
              limits: ActuatorLimits) -> Allocation:
-    """Allocate (δ, σ_T) and (δ_roll, Δσ_yaw) to the four actuators with saturation."""
+    """Allocate (δ, σ_T) and (δ_roll, Δσ_yaw) to the four actuators with saturation
+    (:func:`stvtol_control.kernels.allocation.allocate_rows`)."""
     lon = np.asarray(longitudinal, dtype=float)
     lat = np.zeros_like(lon) if lateral is None else np.asarray(lateral, dtype=float)
-    deflection = np.clip(lon[..., 0], -limits.max_deflection, limits.max_deflection)
-    throttle = np.clip(lon[..., 1], limits.min_throttle, limits.max_throttle)
-    roll_room = limits.max_deflection - np.abs(deflection)
-    yaw_room = np.minimum(throttle - limits.min_throttle, limits.max_throttle - throttle)
-    roll = np.clip(lat[..., 0], -roll_room, roll_room)
-    yaw = np.clip(lat[..., 1], -yaw_room, yaw_room)
-    command = np.stack([deflection + roll, deflection - roll, throttle + yaw, throttle - yaw],
-                       axis=-1)
-    # Rounding can leave 1 ulp outside the limits: clip the final channels too.
-    command[..., :2] = np.clip(command[..., :2], -limits.max_deflection, limits.max_deflection)
-    command[..., 2:] = np.clip(command[..., 2:], limits.min_throttle, limits.max_throttle)
-    return Allocation(
-        command,
-        np.stack([deflection, throttle], axis=-1),
-        np.stack([deflection != lon[..., 0], throttle != lon[..., 1]], axis=-1),
-        np.stack([roll != lat[..., 0], yaw != lat[..., 1]], axis=-1),
-    )
+    shape = np.broadcast_shapes(lon.shape[:-1], lat.shape[:-1])
+    command = np.empty(shape + (4,))
+    saturated = np.empty(shape + (2,))
+    flags = np.empty(shape + (4,))
+    allocate_rows(limits.constants, as_rows(lon, shape, 2), as_rows(lat, shape, 2),
+                  command.reshape(-1, 4), saturated.reshape(-1, 2), flags.reshape(-1, 4))
+    cut = flags != 0.0
+    return Allocation(command, saturated, cut[..., :2], cut[..., 2:])
 
 
 def longitudinal_of(command: ArrayLike) -> Array:

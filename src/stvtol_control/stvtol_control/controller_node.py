@@ -60,7 +60,7 @@ from stvtol_control.messages import (
     measurement_from_odometry,
     state_odometry,
 )
-from stvtol_control.model import OneRunChannelModel
+from stvtol_control.model import ChannelModel
 from stvtol_control.position_loop import DEFAULT_BANDWIDTH, PositionLoopGains
 from stvtol_control.tick_gate import TIMEOUT_POLL_S, OdomSchedule
 from stvtol_dynamics.parameters import load_vehicle_parameters
@@ -144,7 +144,7 @@ class ControllerNode(StvtolNode):
             raise ValueError(f"initial_setpoint must have 3 values, got {cfg['initial_setpoint']}")
         self.tick_clock = TickClock(cfg["control_rate_hz"])
         params = load_vehicle_parameters(cfg["vehicle_file"] or None)
-        self.model = OneRunChannelModel(params)
+        self.model = ChannelModel(params)
         trim = self.model.trim
         self.core_config = ControllerConfig(
             law=cfg["law"], dt=self.tick_clock.period_s,

@@ -25,7 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_control.model import ChannelModel, full_state
+from stvtol_control.kernels.esmc import EsmcConstants, esmc_rows
+from stvtol_control.model import ChannelModel
+from stvtol_control.rows import as_rows
 
 Array = NDArray[np.float64]
 
@@ -70,28 +72,42 @@ class EsmcGains:
         return np.asarray(self.switching, float) / np.asarray(self.boundary, float)
 
 
+def _raise_singular(index: tuple[int, ...], det: float, cond: float, min_det: float,
+                    max_condition: float) -> None:
+    raise SingularInputMatrixError(
+        f"ESMC: input matrix B = ∂(q̇, ẇ)/∂(δ, σ_T) is singular at batch row {index}: "
+        f"det B = {det:.3g} (min {min_det:g}), cond B = {cond:.3g} "
+        f"(max {max_condition:g}); the operating point leaves the controllable envelope"
+    )
+
+
+def _bad_rows(det: Array, cond: Array, min_det: float, max_condition: float) -> Array:
+    return ~np.isfinite(det) | (np.abs(det) < min_det) | ~(cond < max_condition)
+
+
 def check_input_matrix(b: Array, min_det: float, max_condition: float) -> None:
     """Raise :class:`SingularInputMatrixError` naming the rows where B is not invertible."""
     det = np.linalg.det(b)
     cond = np.linalg.cond(b) if np.all(np.isfinite(b)) else np.full(b.shape[:-2], np.inf)
-    bad = ~np.isfinite(det) | (np.abs(det) < min_det) | ~(cond < max_condition)
+    bad = _bad_rows(det, cond, min_det, max_condition)
     if np.any(bad):
         index = tuple(int(i) for i in np.argwhere(np.atleast_1d(bad))[0])
         row_det = np.atleast_1d(det)[index] if np.ndim(det) else det
         row_cond = np.atleast_1d(cond)[index] if np.ndim(cond) else cond
-        raise SingularInputMatrixError(
-            f"ESMC: input matrix B = ∂(q̇, ẇ)/∂(δ, σ_T) is singular at batch row {index}: "
-            f"det B = {float(row_det):.3g} (min {min_det:g}), cond B = {float(row_cond):.3g} "
-            f"(max {max_condition:g}); the operating point leaves the controllable envelope"
-        )
+        _raise_singular(index, float(row_det), float(row_cond), min_det, max_condition)
 
 
 class ESMC:
-    """Batch ESMC: ``control(x̂, d̂, reference, u_p, horizontal)`` → (u, s)."""
+    """Batch ESMC: ``control(x̂, d̂, reference, u_p, horizontal)`` → (u, s); one call is
+    :func:`stvtol_control.kernels.esmc.esmc_rows` for a batch and one run alike."""
 
     def __init__(self, model: ChannelModel, gains: EsmcGains) -> None:
         self.model = model
         self.gains = gains
+        self.constants = EsmcConstants(
+            float(gains.lam[0]), float(gains.lam[1]), float(gains.switching[0]),
+            float(gains.switching[1]), float(gains.boundary[0]), float(gains.boundary[1]),
+            int(gains.decoupling == "diagonal"))
 
     def control(self, estimate: ArrayLike, disturbance: ArrayLike, x1_ref: ArrayLike,
                 x2_ref: ArrayLike, x2_ref_rate: ArrayLike, previous_input: ArrayLike,
@@ -105,22 +121,23 @@ class ESMC:
         actuators are (default u_p): the Newton step is taken about u_a with B = B(x̂, u_a),
         i.e. f = a(x̂, u_p) − B u_a in the docs/design.md formula.
         """
-        g = self.gains
         x = np.asarray(estimate, dtype=float)
-        x1, x2 = x[..., 0:2], x[..., 2:4]
-        u_p = self.model.interior_input(previous_input)
-        u_a = u_p if actuator_state is None else self.model.interior_input(actuator_state)
-        state = full_state(x1, x2, horizontal)
-        acceleration, b = self.model.accelerations_and_input_matrix(state, u_p, u_a)
-        if g.decoupling == "diagonal":
-            b = b * np.eye(2)
-        check_input_matrix(b, g.min_det, g.max_condition)
-        lam = np.asarray(g.lam, float)
-        e1 = x1 - np.asarray(x1_ref, float)
-        e2 = x2 - np.asarray(x2_ref, float)
-        s = lam * e1 + e2
-        f = acceleration - np.einsum("...ij,...j->...i", b, u_a)
-        demand = (-f - lam * e2 + np.asarray(x2_ref_rate, float)
-                  - np.asarray(g.switching, float) * np.tanh(s / np.asarray(g.boundary, float))
-                  - np.asarray(disturbance, float))
-        return np.linalg.solve(b, demand[..., None])[..., 0], s
+        arrays = [np.asarray(a, dtype=float) for a in (
+            disturbance, x1_ref, x2_ref, x2_ref_rate, previous_input,
+            0.0 if horizontal is None else horizontal,
+            previous_input if actuator_state is None else actuator_state)]
+        shape = np.broadcast_shapes(x.shape[:-1], *(a.shape[:-1] for a in arrays))
+        u = np.empty(shape + (2,))
+        s = np.empty(shape + (2,))
+        check = np.empty(shape + (2,))
+        esmc_rows(self.model.constants, self.constants, as_rows(x, shape, 4),
+                  *(as_rows(a, shape, 2) for a in arrays),
+                  u.reshape(-1, 2), s.reshape(-1, 2), check.reshape(-1, 2))
+        g = self.gains
+        bad = _bad_rows(check[..., 0], check[..., 1], g.min_det, g.max_condition)
+        if np.any(bad):
+            index = tuple(int(i) for i in np.argwhere(np.atleast_1d(bad))[0])
+            det = np.atleast_1d(check[..., 0])[index]
+            cond = np.atleast_1d(check[..., 1])[index]
+            _raise_singular(index, float(det), float(cond), g.min_det, g.max_condition)
+        return u, s

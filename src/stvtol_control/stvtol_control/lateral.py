@@ -31,7 +31,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from stvtol_common.frames import pitch_to_quaternion, quaternion_to_pitch
+from stvtol_control.kernels.lateral import LateralConstants, lateral_rows
 from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
+from stvtol_control.rows import as_rows, own_state
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.six_dof import SixDofModel
@@ -100,7 +102,8 @@ def hover_lateral_input_gains(params: VehicleParameters, trim: HoverTrim) -> tup
 
 
 class LateralPID:
-    """Batch roll/yaw hold to zero: (φ, ψ, p, r) → (δ_roll, Δσ_yaw)."""
+    """Batch roll/yaw hold to zero: (φ, ψ, p, r) → (δ_roll, Δσ_yaw)
+    (:func:`stvtol_control.kernels.lateral.lateral_rows`)."""
 
     def __init__(self, gains: LateralGains, input_gains: tuple[float, float],
                  batch_shape: tuple[int, ...] = ()) -> None:
@@ -108,19 +111,23 @@ class LateralPID:
         self.input_gains = np.array([
             gains.roll_input_gain if gains.roll_input_gain is not None else input_gains[0],
             gains.yaw_input_gain if gains.yaw_input_gain is not None else input_gains[1]])
-        self.integral: Array = np.zeros(batch_shape + (2,))
+        self.constants = LateralConstants(float(gains.omega), float(gains.damping),
+                                          float(gains.ki), float(self.input_gains[0]),
+                                          float(self.input_gains[1]))
+        self.batch_shape = tuple(batch_shape)
+        self.integral: Array = np.zeros(self.batch_shape + (2,))
 
     def control(self, angles: ArrayLike, rates: ArrayLike, dt: float,
                 integrate: bool = True) -> Array:
         """(δ_roll, Δσ_yaw) [rad, throttle] before the allocation's headroom limits, for the
         attitude errors (e_φ, e_ψ) [rad] and body rates (p, r) [rad/s]."""
-        g = self.gains
-        angles = np.asarray(angles, float)
-        if integrate:
-            self.integral = self.integral + angles * dt
-        demand = (g.omega**2 * angles + 2.0 * g.damping * g.omega * np.asarray(rates, float)
-                  + g.ki * self.integral)
-        return -demand / self.input_gains
+        shape = self.batch_shape
+        self.integral = own_state(self.integral, shape + (2,))
+        out = np.empty(shape + (2,))
+        lateral_rows(self.constants, as_rows(angles, shape, 2), as_rows(rates, shape, 2),
+                     float(dt), int(integrate), self.integral.reshape(-1, 2),
+                     out.reshape(-1, 2))
+        return out
 
 
 def attitude_with_roll_yaw(pitch: ArrayLike, roll: ArrayLike, yaw: ArrayLike) -> Array:

@@ -19,13 +19,23 @@ observers and comes from the measurement (``horizontal``).
 
 from __future__ import annotations
 
-import math
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_control.kernels.model import (
+    ChannelConstants,
+    accelerations_and_input_matrix_rows,
+    accelerations_rows,
+    f_and_jacobians_rows,
+    interior_input_rows,
+    split_rows,
+)
+from stvtol_control.rows import as_rows
 from stvtol_dynamics import layout as L
-from stvtol_dynamics.nominal import INPUT_STEPS, STATE_STEPS, NominalLongitudinalModel
+from stvtol_dynamics.kernels import vehicle_constants
+from stvtol_dynamics.nominal import INPUT_STEPS, STATE_STEPS
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.trim import hover_trim
 
@@ -61,21 +71,17 @@ def full_state(x1: ArrayLike, x2: ArrayLike, horizontal: ArrayLike | None = None
     return state
 
 
-def _float_rows(values: Array, shape: tuple[int, ...], count: int) -> list[list[float]]:
-    """``values`` (..., n) broadcast to ``shape`` as ``count`` lists of n floats."""
-    if values.ndim == 1:
-        return [values.tolist()] * count
-    if values.shape[:-1] != shape:
-        values = np.broadcast_to(values, shape + values.shape[-1:])
-    return values.reshape(count, values.shape[-1]).tolist()
+def _batch_shape(*arrays: Array) -> tuple[int, ...]:
+    return np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
 
 
 class ChannelModel:
-    """a(x, u), f(x), b(x, u), B and J₁, J₂ on the (θ, z) channels, batched."""
+    """a(x, u), f(x), b(x, u), B and J₁, J₂ on the (θ, z) channels, for one run (1-D
+    arrays) or a batch (leading batch shape) through the same rows kernels
+    (:mod:`stvtol_control.kernels.model`)."""
 
     def __init__(self, params: VehicleParameters, reference_input: ArrayLike | None = None) -> None:
         self.params = params
-        self.nominal = NominalLongitudinalModel(params)
         trim = hover_trim(params)
         self.trim = trim
         #: u₀ = (δ₀, σ₀): the observers' fixed split point (still-air hover trim by default).
@@ -86,101 +92,79 @@ class ChannelModel:
         #: Still-air hover state (θ₀, z=0, q=0, w=0) — where gains are designed.
         self.hover_x1 = np.array([trim.pitch, 0.0])
 
+    @cached_property
+    def constants(self) -> ChannelConstants:
+        """The kernels' parameters (built once per model)."""
+        p = self.params
+        return ChannelConstants(
+            vehicle_constants(p), float(self.reference_input[0]),
+            float(self.reference_input[1]), float(STATE_STEPS[L.LON_PITCH]),
+            float(STATE_STEPS[L.LON_PITCH_RATE]), float(STATE_STEPS[L.LON_W]),
+            float(INPUT_STEPS[0]), float(INPUT_STEPS[1]),
+            float(p.servo_max_deflection) - INTERIOR_MARGIN, INTERIOR_MARGIN)
+
     def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
         """a = (q̇, ẇ), shape (..., 2)."""
-        return self.nominal.channel_accelerations(state, inputs)
+        x = np.asarray(state, dtype=float)
+        u = np.asarray(inputs, dtype=float)
+        shape = _batch_shape(x, u)
+        out = np.empty(shape + (2,))
+        accelerations_rows(self.constants, as_rows(x, shape, 6), as_rows(u, shape, 2),
+                           out.reshape(-1, 2))
+        return out
 
     def split(self, state: ArrayLike, inputs: ArrayLike) -> tuple[Array, Array]:
-        """(f(x), b(x, u)) of the observers' split: f = a(x, u₀), b = a(x, u) − a(x, u₀).
-
-        One batched model call for both evaluations.
-        """
-        state = np.asarray(state, dtype=float)
-        inputs = np.asarray(inputs, dtype=float)
-        shape = np.broadcast_shapes(state.shape[:-1], inputs.shape[:-1])
-        both_inputs = np.empty(shape + (2, 2))
-        both_inputs[..., 0, :] = inputs
-        both_inputs[..., 1, :] = self.reference_input
-        values = self.accelerations(np.broadcast_to(state, shape + (6,))[..., None, :],
-                                    both_inputs)
-        f = values[..., 1, :]
-        return f, values[..., 0, :] - f
+        """(f(x), b(x, u)) of the observers' split: f = a(x, u₀), b = a(x, u) − a(x, u₀)."""
+        x = np.asarray(state, dtype=float)
+        u = np.asarray(inputs, dtype=float)
+        shape = _batch_shape(x, u)
+        f = np.empty(shape + (2,))
+        b = np.empty(shape + (2,))
+        split_rows(self.constants, as_rows(x, shape, 6), as_rows(u, shape, 2),
+                   f.reshape(-1, 2), b.reshape(-1, 2))
+        return f, b
 
     def f_and_jacobians(self, state: ArrayLike) -> tuple[Array, Array, Array]:
         """(f, J₁, J₂) at (x, u₀): J₁ = ∂f/∂(θ, z), J₂ = ∂f/∂(q, w) by central differences
-        with the nominal model's steps (∂f/∂z ≡ 0, see ``DIFFERENCED_COLUMNS``), all seven
-        evaluations in one model call."""
-        state = np.asarray(state, dtype=float)
-        count = 1 + 2 * len(DIFFERENCED_COLUMNS)
-        rows = np.broadcast_to(state[..., None, :], state.shape[:-1] + (count, 6)).copy()
-        for k, column in enumerate(DIFFERENCED_COLUMNS):
-            rows[..., 1 + 2 * k, column] += STATE_STEPS[column]
-            rows[..., 2 + 2 * k, column] -= STATE_STEPS[column]
-        values = self.accelerations(rows, self.reference_input)
-        steps = STATE_STEPS[list(DIFFERENCED_COLUMNS)]
-        derivative = (values[..., 1::2, :] - values[..., 2::2, :]) / (2.0 * steps[:, None])
-        jacobian = np.swapaxes(derivative, -1, -2)  # (..., 2 outputs, columns θ, q, w)
-        j1 = np.zeros(jacobian.shape[:-1] + (2,))
-        j1[..., 0] = jacobian[..., 0]
-        return values[..., 0, :], j1, jacobian[..., 1:3]
+        with the nominal model's steps (∂f/∂z ≡ 0, see ``DIFFERENCED_COLUMNS``)."""
+        x = np.asarray(state, dtype=float)
+        shape = x.shape[:-1]
+        f = np.empty(shape + (2,))
+        j1 = np.empty(shape + (2, 2))
+        j2 = np.empty(shape + (2, 2))
+        f_and_jacobians_rows(self.constants, as_rows(x, shape, 6), f.reshape(-1, 2),
+                             j1.reshape(-1, 4), j2.reshape(-1, 4))
+        return f, j1, j2
 
     def accelerations_and_input_matrix(self, state: ArrayLike, inputs: ArrayLike,
                                        matrix_inputs: ArrayLike | None = None
                                        ) -> tuple[Array, Array]:
-        """(a(x, u), B(x, u_B)) in one model call: B by central differences in u about
-        u_B = ``matrix_inputs`` (default u) — five rows, a at u and B's four about u_B."""
-        state = np.asarray(state, dtype=float)
+        """(a(x, u), B(x, u_B)): B by central differences in u about u_B = ``matrix_inputs``
+        (default u)."""
+        x = np.asarray(state, dtype=float)
         u = np.asarray(inputs, dtype=float)
         u_b = u if matrix_inputs is None else np.asarray(matrix_inputs, dtype=float)
-        shape = np.broadcast_shapes(state.shape[:-1], u.shape[:-1], u_b.shape[:-1])
-        rows = np.empty(shape + (5, 2))
-        rows[..., 0, :] = u
-        rows[..., 1:, :] = u_b[..., None, :]
-        for k in range(2):
-            rows[..., 1 + 2 * k, k] += INPUT_STEPS[k]
-            rows[..., 2 + 2 * k, k] -= INPUT_STEPS[k]
-        values = self.accelerations(np.broadcast_to(state, shape + (6,))[..., None, :], rows)
-        derivative = (values[..., 1::2, :] - values[..., 2::2, :]) / (2.0 * INPUT_STEPS[:, None])
-        return values[..., 0, :], np.swapaxes(derivative, -1, -2)
+        shape = _batch_shape(x, u, u_b)
+        a = np.empty(shape + (2,))
+        b = np.empty(shape + (2, 2))
+        accelerations_and_input_matrix_rows(self.constants, as_rows(x, shape, 6),
+                                            as_rows(u, shape, 2), as_rows(u_b, shape, 2),
+                                            a.reshape(-1, 2), b.reshape(-1, 4))
+        return a, b
 
     def interior_input(self, inputs: ArrayLike) -> Array:
         """u pulled 10⁻⁵ inside the actuator box: the nominal model clips its inputs, so a
         central difference at a limit would see half (or no) slope."""
         u = np.asarray(inputs, dtype=float)
-        limit = self.params.servo_max_deflection - INTERIOR_MARGIN
-        return np.stack([np.clip(u[..., 0], -limit, limit),
-                         np.clip(u[..., 1], INTERIOR_MARGIN, 1.0 - INTERIOR_MARGIN)], axis=-1)
+        out = np.empty(u.shape)
+        interior_input_rows(self.constants, as_rows(u, u.shape[:-1], 2), out.reshape(-1, 2))
+        return out
 
     def input_matrix(self, state: ArrayLike, inputs: ArrayLike) -> Array:
         """B = ∂a/∂u at (x, u), shape (..., 2, 2); rows (q̇, ẇ), columns (δ, σ_T)."""
-        return self.nominal.input_matrix(state, inputs)
+        return self.accelerations_and_input_matrix(state, inputs)[1]
 
     def hover_jacobians(self) -> tuple[Array, Array]:
         """(J₁, J₂) at the still-air hover trim: the operating point of the gain design."""
-        state = full_state(self.hover_x1, np.zeros(2))
-        return self.nominal.state_jacobians(state, self.reference_input)
-
-
-class OneRunChannelModel(ChannelModel):
-    """The channel model of one run (an observer or controller node): the same a(x, u), each
-    row of a call evaluated on Python floats — the scalar path of :mod:`stvtol_dynamics.xp`.
-
-    One node tick asks for 2–7 rows at a time (13 in all for the SCFO, 5 for the ESMC); one row
-    costs ≈ 13 µs on floats, one vectorised call on a handful of rows ≈ 150 µs. The results
-    equal :class:`ChannelModel`'s to rounding (``math`` and numpy transcendentals may differ in
-    the last bit; tested to 1e-12). Batches keep :class:`ChannelModel`: its vectorised
-    operations are the same for every row whatever the batch size, which the campaign's
-    batch-row-equals-single-run check relies on.
-    """
-
-    def accelerations(self, state: ArrayLike, inputs: ArrayLike) -> Array:
-        """a = (q̇, ẇ), shape (..., 2), row by row on floats."""
-        state = np.asarray(state, dtype=float)
-        inputs = np.asarray(inputs, dtype=float)
-        shape = np.broadcast_shapes(state.shape[:-1], inputs.shape[:-1])
-        count = math.prod(shape)
-        row_accelerations = self.nominal.row_accelerations
-        values = [row_accelerations(x, u)[:0:-1] for x, u in  # (q̇, ẇ) of (u̇, ẇ, q̇)
-                  zip(_float_rows(state, shape, count), _float_rows(inputs, shape, count),
-                      strict=True)]
-        return np.array(values, dtype=float).reshape(shape + (2,))
+        _, j1, j2 = self.f_and_jacobians(full_state(self.hover_x1, np.zeros(2)))
+        return j1, j2

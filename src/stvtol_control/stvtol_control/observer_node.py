@@ -42,7 +42,7 @@ from stvtol_control.messages import (
     measurement_from_odometry,
     state_odometry,
 )
-from stvtol_control.model import OneRunChannelModel
+from stvtol_control.model import ChannelModel
 from stvtol_control.observers import OBSERVER_KINDS, Observer, ObserverConfig, make_observer
 from stvtol_control.tick_gate import TIMEOUT_POLL_S, OdomSchedule
 from stvtol_dynamics.parameters import load_vehicle_parameters
@@ -88,7 +88,7 @@ class ObserverNode(StvtolNode):
         cfg = self.config
         self.tick_clock = TickClock(cfg["control_rate_hz"])
         self.dt = self.tick_clock.period_s
-        self.model = OneRunChannelModel(load_vehicle_parameters(cfg["vehicle_file"] or None))
+        self.model = ChannelModel(load_vehicle_parameters(cfg["vehicle_file"] or None))
         self.schedule = OdomSchedule(cfg["odom_divisor"], cfg["odom_latency_ticks"])
         self.observer: Observer = self._build(cfg)  # raises ObserverStabilityError (ValueError)
         attach_validator(self, PARAMETERS, self._check_change)

@@ -55,7 +55,10 @@ from stvtol_control.gains import (
     leso_gains,
     scfo_gains,
 )
-from stvtol_control.model import ChannelModel, full_state
+from stvtol_control.kernels import observers as _k
+from stvtol_control.kernels.observers import ObserverConstants, observer_rows, refresh_rows
+from stvtol_control.model import ChannelModel
+from stvtol_control.rows import as_rows
 
 Array = NDArray[np.float64]
 
@@ -63,12 +66,10 @@ OBSERVER_KINDS = ("scfo", "leso", "lesof")
 
 
 def fal(error: ArrayLike, alpha: float, delta: ArrayLike) -> Array:
-    """Han's fal: e/δ^(1−α) for |e| ≤ δ, |e|^α sgn(e) otherwise (docs/design.md §7)."""
-    e = np.asarray(error, dtype=float)
-    d = np.asarray(delta, dtype=float)
-    magnitude = np.abs(e)
-    return np.where(magnitude <= d, e / d ** (1.0 - alpha),
-                    np.sign(e) * magnitude ** alpha)
+    """Han's fal (:func:`stvtol_control.kernels.observers.fal`) elementwise."""
+    e, d = np.broadcast_arrays(np.asarray(error, dtype=float), np.asarray(delta, dtype=float))
+    return np.array([_k.fal(float(x), float(alpha), float(y))
+                     for x, y in zip(e.ravel(), d.ravel(), strict=True)]).reshape(e.shape)
 
 
 @dataclass(frozen=True)
@@ -88,10 +89,13 @@ class ObserverConfig:
 
 
 class Observer:
-    """Base class: state arrays z[..., i, c] = x̂_{i+1} of channel c (θ, z)."""
+    """Base class: state arrays z[..., i, c] = x̂_{i+1} of channel c (θ, z); one update is
+    :func:`stvtol_control.kernels.observers.observer_rows` for a batch and one run alike."""
 
     kind = "base"
     order = 3
+    #: The kernels' number of the kind.
+    kernel_kind = _k.LESO
 
     def __init__(self, model: ChannelModel, config: ObserverConfig,
                  batch_shape: tuple[int, ...] = (), gains: ArrayLike | None = None) -> None:
@@ -110,15 +114,32 @@ class Observer:
                                        p.servo_max_rate, config.dt,
                                        np.broadcast_to(model.reference_input,
                                                        self.batch_shape + (2,)))
+        self._kernel_gains = np.zeros((2, 4))
+        self._kernel_gains[:, :self.order] = self.gains
+        delta = np.broadcast_to(np.asarray(config.fal_delta, dtype=float), (2,))
+        self.constants = ObserverConstants(
+            self.kernel_kind, self.order, int(config.use_jacobians),
+            int(config.use_rate_state), int(config.actuator_model), float(delta[0]),
+            float(delta[1]), self.actuators.constants)
         self._lag_term: Array = np.zeros(self.batch_shape + (2,))
         self.z: Array = np.zeros(self.batch_shape + (self.order, 2))
         self.horizontal: Array = np.zeros(self.batch_shape + (2,))
         self._f: Array = np.zeros(self.batch_shape + (2,))
         self._j1: Array = np.zeros(self.batch_shape + (2, 2))
         self._j2: Array = np.zeros(self.batch_shape + (2, 2))
-        self.started: NDArray[np.bool_] = np.zeros(self.batch_shape, dtype=bool)
+        self._started: Array = np.zeros(self.batch_shape)
         self.last_error: Array = np.zeros(self.batch_shape + (2,))
         self.wait_for_measurement()
+
+    @property
+    def started(self) -> NDArray[np.bool_]:
+        """Which rows have started from a measurement (module docstring)."""
+        return self._started != 0.0
+
+    @started.setter
+    def started(self, value: ArrayLike) -> None:
+        self._started = np.array(np.broadcast_to(np.asarray(value, dtype=bool),
+                                                 self.batch_shape), dtype=np.float64)
 
     # -- design ----------------------------------------------------------------------------
     def design_gains(self, omega: float) -> Array:
@@ -145,7 +166,7 @@ class Observer:
         """Forget the estimate: every row starts again from its next measurement (module
         docstring). Until then the state is the still-air hover point at the origin."""
         self.reset(np.broadcast_to(self.model.hover_x1, self.batch_shape + (2,)))
-        self.started = np.zeros(self.batch_shape, dtype=bool)
+        self.started = False
 
     def reset(self, x1: ArrayLike, x2: ArrayLike | None = None,
               total: ArrayLike | None = None, horizontal: ArrayLike | None = None) -> None:
@@ -165,7 +186,7 @@ class Observer:
         if hasattr(self, "actuators"):
             self.actuators.reset(np.broadcast_to(self.model.reference_input, shape))
             self._lag_term = np.zeros(shape)
-        self.started = np.ones(self.batch_shape, dtype=bool)
+        self.started = True
 
     def load_state(self, z: ArrayLike, horizontal: ArrayLike | None = None,
                    started: ArrayLike | None = None) -> None:
@@ -179,8 +200,7 @@ class Observer:
         if horizontal is not None:
             self.horizontal = np.broadcast_to(np.asarray(horizontal, float),
                                               self.batch_shape + (2,)).copy()
-        self.started = (np.ones(self.batch_shape, dtype=bool) if started is None else
-                        np.broadcast_to(np.asarray(started, dtype=bool), self.batch_shape).copy())
+        self.started = True if started is None else started
         self._refresh_model_terms()
 
     @property
@@ -205,28 +225,15 @@ class Observer:
         """x̂₃ = F̂ = f + d̂ (the state compensation function), shape (..., 2)."""
         return self.z[..., 2, :].copy()
 
-    def _state(self) -> Array:
-        return full_state(self.z[..., 0, :], self.z[..., 1, :], self.horizontal)
+    uses_jacobians = False
 
     def _refresh_model_terms(self) -> None:
         """Cache f(x̂) (and J₁, J₂ for the SCFO) at the current estimate."""
-        state = self._state()
-        if self.uses_jacobians:
-            self._f, self._j1, self._j2 = self.model.f_and_jacobians(state)
-        else:
-            self._f = self.model.accelerations(state, self.model.reference_input)
-
-    uses_jacobians = False
+        refresh_rows(self.model.constants, int(self.uses_jacobians),
+                     self.z.reshape(-1, 2 * self.order), self.horizontal.reshape(-1, 2),
+                     self._f.reshape(-1, 2), self._j1.reshape(-1, 4), self._j2.reshape(-1, 4))
 
     # -- update ----------------------------------------------------------------------------
-    def innovation(self, error: Array) -> Array:
-        """g(e), shape (..., order, 2)."""
-        return self.gains.T * error[..., None, :]
-
-    def model_rate_of_total(self, b: Array) -> Array:
-        """The model part of dx̂₃/dt (LESO: none)."""
-        return np.zeros_like(b)
-
     def update(self, y: ArrayLike, u: ArrayLike, dt: float,
                horizontal: ArrayLike | None = None,
                rates: ArrayLike | None = None) -> tuple[Array, Array]:
@@ -237,60 +244,18 @@ class Observer:
         rates = measured (q [rad/s], w [m/s]) for the start (default 0)."""
         if dt != self._checked_dt:
             self.check(dt)
+        shape = self.batch_shape
         if horizontal is not None:
             self.horizontal = np.broadcast_to(np.asarray(horizontal, float),
-                                              self.batch_shape + (2,)).copy()
-        y = np.asarray(y, dtype=float)
-        command = np.asarray(u, dtype=float)
-        if self.config.actuator_model:
-            start = self.actuators.state
-            end = self.actuators.step(command)
-            effective = 0.5 * (start + end)  # mean actuator state over the period
-        else:
-            effective = command
-        _, b = self.model.split(self._state(), effective)
-        z = self.z
-        rate = np.empty_like(z)
-        rate[..., 0, :] = z[..., 1, :]
-        rate[..., 1, :] = z[..., 2, :] + b
-        rate[..., 2, :] = self.model_rate_of_total(b)
-        if self.order == 4:
-            rate[..., 3, :] = 0.0
-        predicted = z + dt * rate
-        error = y - predicted[..., 0, :]
-        measured = np.all(np.isfinite(error), axis=-1, keepdims=True)
-        error = np.where(measured, error, 0.0)
-        self.z = predicted + dt * self.innovation(error)
-        self.last_error = error
-        starting = ~self.started & measured[..., 0]
-        if np.any(starting):
-            self._start_rows(starting, y, command, rates)
-        self._refresh_model_terms()
-        if self.config.actuator_model:
-            both = np.stack(np.broadcast_arrays(self.actuators.state, command), axis=-2)
-            values = self.model.accelerations(self._state()[..., None, :], both)
-            self._lag_term = values[..., 0, :] - values[..., 1, :]
+                                              shape + (2,)).copy()
+        observer_rows(self.model.constants, self.constants, self._kernel_gains, float(dt),
+                      as_rows(y, shape, 2), as_rows(u, shape, 2),
+                      as_rows(0.0 if rates is None else rates, shape, 2),
+                      self.z.reshape(-1, 2 * self.order), self.horizontal.reshape(-1, 2),
+                      self._f.reshape(-1, 2), self._j1.reshape(-1, 4), self._j2.reshape(-1, 4),
+                      self._started.reshape(-1, 1), self.actuators.state.reshape(-1, 2),
+                      self._lag_term.reshape(-1, 2), self.last_error.reshape(-1, 2))
         return self.estimate, self.disturbance
-
-    def _start_rows(self, rows: NDArray[np.bool_], y: Array, command: Array,
-                    rates: ArrayLike | None) -> None:
-        """Start ``rows`` at their measurement y, the measured ``rates`` and the trim held by
-        ``command`` (x̂₃ = −b(x̂, u): no acceleration), x̂₄ = 0, actuators at rest at u."""
-        shape = self.batch_shape + (2,)
-        x2 = np.zeros(shape) if rates is None else np.broadcast_to(
-            np.asarray(rates, dtype=float), shape)
-        x2 = np.where(np.isfinite(x2), x2, 0.0)
-        held = np.broadcast_to(command, shape)
-        # Rows that do not start keep their estimate (and no NaN of theirs enters the model).
-        x1 = np.where(rows[..., None], np.broadcast_to(y, shape), self.z[..., 0, :])
-        x2 = np.where(rows[..., None], x2, self.z[..., 1, :])
-        _, b = self.model.split(full_state(x1, x2, self.horizontal), held)
-        start = np.zeros(self.batch_shape + (self.order, 2))
-        start[..., 0, :], start[..., 1, :], start[..., 2, :] = x1, x2, -b
-        self.z = np.where(rows[..., None, None], start, self.z)
-        self.last_error = np.where(rows[..., None], 0.0, self.last_error)
-        self.actuators.state = np.where(rows[..., None], held, self.actuators.state)
-        self.started = self.started | rows
 
 
 class LESO(Observer):
@@ -305,6 +270,7 @@ class LESOF(Observer):
 
     kind = "lesof"
     order = 3
+    kernel_kind = _k.LESOF
 
     def linearised_gains(self) -> Array:
         """For |e| ≤ δ_f: (β₁, β₂ δ_f^(−1/2), β₃ δ_f^(−3/4))."""
@@ -313,14 +279,6 @@ class LESOF(Observer):
             raise ObserverStabilityError(f"lesof: fal_delta {delta.tolist()} must be 2 values > 0")
         scale = np.stack([np.ones(2), delta ** -0.5, delta ** -0.75], axis=-1)
         return self.gains * scale
-
-    def innovation(self, error: Array) -> Array:
-        delta = np.asarray(self.config.fal_delta, dtype=float)
-        g = np.empty(error.shape[:-1] + (3, 2))
-        g[..., 0, :] = self.gains[:, 0] * error
-        g[..., 1, :] = self.gains[:, 1] * fal(error, 0.5, delta)
-        g[..., 2, :] = self.gains[:, 2] * fal(error, 0.25, delta)
-        return g
 
 
 class SCFO(Observer):
@@ -332,6 +290,7 @@ class SCFO(Observer):
 
     kind = "scfo"
     order = 4
+    kernel_kind = _k.SCFO
 
     @property
     def uses_jacobians(self) -> bool:  # type: ignore[override]
@@ -356,19 +315,6 @@ class SCFO(Observer):
         if not self.config.use_jacobians:
             return None, None
         return self.model.hover_jacobians()
-
-    def model_rate_of_total(self, b: Array) -> Array:
-        rate = self.z[..., 3, :].copy() if self.config.use_rate_state else np.zeros_like(b)
-        if self.config.use_jacobians:
-            rate += np.einsum("...ij,...j->...i", self._j1, self.z[..., 1, :])
-            rate += np.einsum("...ij,...j->...i", self._j2, self.z[..., 2, :] + b)
-        return rate
-
-    def innovation(self, error: Array) -> Array:
-        g = super().innovation(error)
-        if not self.config.use_rate_state:
-            g[..., 3, :] = 0.0
-        return g
 
 
 OBSERVER_CLASSES: dict[str, type[Observer]] = {"scfo": SCFO, "leso": LESO, "lesof": LESOF}

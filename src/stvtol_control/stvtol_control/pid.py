@@ -23,6 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stvtol_control.esmc import EsmcGains
+from stvtol_control.kernels.pid import PidConstants, note_saturation_rows, pid_rows
+from stvtol_control.rows import as_rows, own_state
 
 Array = NDArray[np.float64]
 
@@ -57,41 +59,44 @@ class PidGains:
 
 
 class PIDCascade:
-    """Batch two-channel PID with derivative on measurement and conditional integration."""
+    """Batch two-channel PID with derivative on measurement and conditional integration
+    (:func:`stvtol_control.kernels.pid.pid_rows` for a batch and one run alike)."""
 
     def __init__(self, gains: PidGains, trim_input: ArrayLike,
                  batch_shape: tuple[int, ...] = ()) -> None:
         self.gains = gains
         self.trim_input = np.asarray(trim_input, dtype=float)
-        self.integral: Array = np.zeros(batch_shape + (2,))
-        self._last_saturated: Array = np.zeros(batch_shape + (2,), dtype=bool)
-        self._last_direction: Array = np.zeros(batch_shape + (2,))
+        self.constants = PidConstants(*(float(v) for v in (*gains.kp, *gains.ki, *gains.kd)),
+                                      float(self.trim_input[0]), float(self.trim_input[1]))
+        self.batch_shape = tuple(batch_shape)
+        self.integral: Array = np.zeros(self.batch_shape + (2,))
+        self._last_saturated: Array = np.zeros(self.batch_shape + (2,))
+        self._last_direction: Array = np.zeros(self.batch_shape + (2,))
 
     def reset(self, integral: ArrayLike = 0.0) -> None:
         """Set ∫e per channel."""
         self.integral = np.broadcast_to(np.asarray(integral, float), self.integral.shape).copy()
-        self._last_saturated = np.zeros(self.integral.shape, dtype=bool)
+        self._last_saturated = np.zeros(self.integral.shape)
 
     def control(self, y: ArrayLike, rate: ArrayLike, ref: ArrayLike, ref_rate: ArrayLike,
                 input_gain: ArrayLike, dt: float, integrate: bool = True) -> Array:
         """u = (δ, σ_T) before saturation; ``input_gain`` = (B₀₀, B₁₁) at (x, u_p)."""
-        g = self.gains
-        error = np.asarray(ref, float) - np.asarray(y, float)
-        b = np.asarray(input_gain, float)
-        if integrate:
-            # Anti-windup: a saturated channel integrates only if it leaves saturation.
-            pushing = self._last_saturated & (np.sign(error * b) == self._last_direction)
-            self.integral = self.integral + np.where(pushing, 0.0, error * dt)
-        demand = (np.asarray(g.kp) * error + np.asarray(g.ki) * self.integral
-                  + np.asarray(g.kd) * (np.asarray(ref_rate, float) - np.asarray(rate, float)))
-        return self.trim_input + demand / b
+        shape = self.batch_shape
+        self.integral = own_state(self.integral, shape + (2,))
+        out = np.empty(shape + (2,))
+        pid_rows(self.constants, as_rows(y, shape, 2), as_rows(rate, shape, 2),
+                 as_rows(ref, shape, 2), as_rows(ref_rate, shape, 2),
+                 as_rows(input_gain, shape, 2), float(dt), int(integrate),
+                 self.integral.reshape(-1, 2), self._last_saturated.reshape(-1, 2),
+                 self._last_direction.reshape(-1, 2), out.reshape(-1, 2))
+        return out
 
     def note_saturation(self, unsaturated: ArrayLike, saturated: ArrayLike) -> None:
         """Tell the PID what the allocation did to its last output (for anti-windup)."""
-        unsat = np.asarray(unsaturated, float)
-        sat = np.asarray(saturated, float)
-        self._last_saturated = unsat != sat
-        self._last_direction = np.sign(unsat - sat)
+        shape = self.batch_shape
+        note_saturation_rows(as_rows(unsaturated, shape, 2), as_rows(saturated, shape, 2),
+                             self._last_saturated.reshape(-1, 2),
+                             self._last_direction.reshape(-1, 2))
 
     def bumpless_from(self, command: ArrayLike, y: ArrayLike, rate: ArrayLike, ref: ArrayLike,
                       ref_rate: ArrayLike, input_gain: ArrayLike) -> None:

@@ -22,6 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_control.kernels.position_loop import PositionConstants, position_loop_rows
+from stvtol_control.rows import as_column, own_state
+
 Array = NDArray[np.float64]
 
 
@@ -57,13 +60,18 @@ class PositionLoopGains:
 
 
 class HorizontalPositionLoop:
-    """Batch outer loop: (x, u, x_r, u_r) → θ_d."""
+    """Batch outer loop: (x, u, x_r, u_r) → θ_d
+    (:func:`stvtol_control.kernels.position_loop.position_loop_rows`)."""
 
     def __init__(self, gains: PositionLoopGains, hover_pitch: float,
                  batch_shape: tuple[int, ...] = ()) -> None:
         self.gains = gains
         self.hover_pitch = float(hover_pitch)
-        self.integral: Array = np.zeros(batch_shape)
+        self.constants = PositionConstants(float(gains.k_x), float(gains.k_u), float(gains.k_i),
+                                           float(gains.tilt_limit), float(gains.gravity),
+                                           self.hover_pitch)
+        self.batch_shape = tuple(batch_shape)
+        self.integral: Array = np.zeros(self.batch_shape)
 
     def reset(self, integral: ArrayLike = 0.0) -> None:
         """Set ∫e_x [m·s]."""
@@ -72,13 +80,12 @@ class HorizontalPositionLoop:
     def step(self, x: ArrayLike, u: ArrayLike, x_ref: ArrayLike, u_ref: ArrayLike,
              dt: float, integrate: bool = True) -> tuple[Array, Array]:
         """θ_d [rad] and the saturation flag; integrates ∫e_x unless frozen/saturated."""
-        g = self.gains
-        e_x = np.asarray(x_ref, float) - np.asarray(x, float)
-        e_u = np.asarray(u_ref, float) - np.asarray(u, float)
-        raw = (g.k_x * e_x + g.k_u * e_u + g.k_i * self.integral) / g.gravity
-        tilt = np.clip(raw, -g.tilt_limit, g.tilt_limit)
-        saturated = tilt != raw
-        if integrate:
-            pushing = saturated & (np.sign(e_x) == np.sign(raw))
-            self.integral = self.integral + np.where(pushing, 0.0, e_x * dt)
-        return self.hover_pitch - tilt, saturated
+        shape = self.batch_shape
+        self.integral = own_state(self.integral, shape)
+        out = np.empty(shape)
+        saturated = np.empty(shape)
+        position_loop_rows(self.constants, as_column(x, shape), as_column(u, shape),
+                           as_column(x_ref, shape), as_column(u_ref, shape), float(dt),
+                           int(integrate), self.integral.reshape(-1), out.reshape(-1),
+                           saturated.reshape(-1))
+        return out, saturated != 0.0

@@ -13,6 +13,9 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_control.kernels.prefilter import prefilter_rows
+from stvtol_control.rows import as_column, own_state
+
 Array = NDArray[np.float64]
 
 
@@ -38,6 +41,10 @@ class SecondOrderPrefilter:
             self._gamma[i] = exponential[:2, 2]
         self._phi = self._phi.reshape(self.omega.shape + (2, 2))
         self._gamma = self._gamma.reshape(self.omega.shape + (2,))
+        self._phi_rows = np.ascontiguousarray(self._phi.reshape(-1, 4))
+        self._gamma_rows = np.ascontiguousarray(self._gamma.reshape(-1, 2))
+        self._omega_rows = np.ascontiguousarray(
+            np.broadcast_to(self.omega, self.omega.shape).reshape(-1), dtype=np.float64)
         self.reset(initial)
 
     def reset(self, value: ArrayLike) -> None:
@@ -46,10 +53,11 @@ class SecondOrderPrefilter:
         self.state = np.stack([value, np.zeros_like(value)], axis=-1)
 
     def step(self, target: ArrayLike) -> tuple[Array, Array, Array]:
-        """Advance one period toward ``target``; returns (r, ṙ, r̈) at the new instant."""
-        target = np.asarray(target, dtype=float)
-        self.state = (np.einsum("...ij,...j->...i", self._phi, self.state)
-                      + self._gamma * target[..., None])
-        r, rate = self.state[..., 0], self.state[..., 1]
-        acceleration = self.omega**2 * (target - r) - 2.0 * self.omega * rate
-        return r.copy(), rate.copy(), acceleration
+        """Advance one period toward ``target``; returns (r, ṙ, r̈) at the new instant
+        (:func:`stvtol_control.kernels.prefilter.prefilter_rows`)."""
+        shape = self.omega.shape
+        self.state = own_state(self.state, shape + (2,))
+        out = np.empty(shape + (3,))
+        prefilter_rows(self._phi_rows, self._gamma_rows, self._omega_rows,
+                       self.state.reshape(-1, 2), as_column(target, shape), out.reshape(-1, 3))
+        return out[..., 0], out[..., 1], out[..., 2]
