@@ -50,7 +50,7 @@ from stvtol_control.model import ChannelModel
 from stvtol_control.observers import make_observer
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.imu import ImuModel
-from stvtol_dynamics.simulator import GroundTruth, Outcome, PlantSimulator
+from stvtol_dynamics.simulator import Outcome, PlantSimulator
 from stvtol_dynamics.trim import hover_trim
 from stvtol_mocap_bridge.batch_estimator import BatchPoseEstimator
 from stvtol_mocap_bridge.emulator_core import MocapEmulator
@@ -94,51 +94,6 @@ class BatchTraces:
     reason: list[str | None]
     safe_ticks: int  # ticks whose command was the held one (all rows alike)
     outcome: list[Outcome | None] = field(default_factory=list)
-
-
-def row_outcomes(plant: PlantSimulator, truth: GroundTruth
-                 ) -> tuple[list[str | None], list[Outcome | None]]:
-    """:meth:`PlantSimulator.check` for every row separately (same rules, same order, same
-    text): the reasons and the outcomes, None for rows that go on."""
-    reasons = row_divergence(plant, truth)
-    words = [None if r is None else Outcome.of_reason(r) for r in reasons]
-    return reasons, words
-
-
-def row_divergence(plant: PlantSimulator, truth: GroundTruth) -> list[str | None]:
-    """:meth:`PlantSimulator.divergence` for every row separately (same rules, same text)."""
-    limits = plant.limits
-    t = plant.time
-    state = plant.state
-    rows = state.shape[0]
-    reasons: list[str | None] = [None] * rows
-    finite = np.all(np.isfinite(state), axis=-1)
-    z = truth.position[..., 2]
-    distance = np.linalg.norm(truth.position, axis=-1)
-    x, y, zq, w = (truth.quaternion[..., i] for i in range(4))
-    tilt = np.arccos(np.clip(-2.0 * (x * zq - w * y), -1.0, 1.0))
-    rates = np.max(np.abs(truth.body_rates), axis=-1)
-    wall = limits.wall
-    past = wall.past(truth.position) if wall is not None else np.full(rows, -np.inf)
-    bad = ~finite | (z >= limits.ground_z) | (past >= 0.0) | (distance > limits.max_distance) \
-        | (tilt > limits.max_tilt_from_vertical) | (rates > limits.max_body_rate)
-    for b in np.flatnonzero(bad):
-        if not finite[b]:
-            reasons[b] = f"state became non-finite at t={t:.3f} s"
-        elif z[b] >= limits.ground_z:
-            reasons[b] = (f"ground impact at t={t:.3f} s (z={z[b]:.2f} m ≥ ground "
-                          f"{limits.ground_z} m)")
-        elif past[b] >= 0.0 and wall is not None:
-            reasons[b] = wall.reason(t, truth.position[b])
-        elif distance[b] > limits.max_distance:
-            reasons[b] = f"vehicle left the {limits.max_distance} m flight volume at t={t:.3f} s"
-        elif tilt[b] > limits.max_tilt_from_vertical:
-            reasons[b] = (f"attitude runaway at t={t:.3f} s: nose {np.degrees(tilt[b]):.1f}° from "
-                          f"vertical > {np.degrees(limits.max_tilt_from_vertical):.0f}°")
-        else:
-            reasons[b] = (f"attitude runaway at t={t:.3f} s: body rate {rates[b]:.1f} rad/s > "
-                          f"{limits.max_body_rate}")
-    return reasons
 
 
 def rotate(matrix: Array, vectors: Array) -> Array:
@@ -385,12 +340,11 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
             array[k] = np.where(live, array[k], nan)
         traces.ticks[alive] = k + 1
         plant.step(applied, wind, lumped_input)
-        reasons, outcomes = row_outcomes(plant, plant.ground_truth())
-        for b, reason in enumerate(reasons):
-            if reason is not None and alive[b]:  # diverged or hit the wind wall
+        for b, stop in enumerate(plant.row_stops()):
+            if stop is not None and alive[b]:  # diverged or hit the wind wall
                 alive[b] = False
-                traces.reason[b] = f"plant: run stopped, {reason}"
-                traces.outcome[b] = outcomes[b]
+                traces.reason[b] = f"plant: run stopped, {stop.reason}"
+                traces.outcome[b] = stop.outcome
         if not np.all(alive):
             state = plant.state.copy()
             state[~alive] = parked_state[~alive]
