@@ -67,8 +67,8 @@ def test_nan_rows_only_predict_and_batch_rows_equal_single_runs(model, kind):
         rows = np.stack([y[k], y[k] if k % 3 else np.full(2, np.nan)])
         x_batch, d_batch = batch.update(rows, np.stack([u[k], u[k]]), DT)
         x_single, d_single = single.update(y[k], u[k], DT)
-        np.testing.assert_allclose(x_batch[0], x_single, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(d_batch[0], d_single, rtol=0, atol=1e-12)
+        assert np.array_equal(x_batch[0], x_single)
+        assert np.array_equal(d_batch[0], d_single)
     # Row 1 missed every third measurement, so it differs (but stays bounded: 0.25 in rad/s).
     assert 0.0 < np.abs(batch.estimate[1] - batch.estimate[0]).max() < 0.25
 
