@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_mocap_bridge.arrays import kernel_array
 from stvtol_mocap_bridge.estimator_config import EstimatorConfig, Verdict
 from stvtol_mocap_bridge.kernels import estimator as kernel
 from stvtol_mocap_bridge.mocap_frames import frame_maps
@@ -93,10 +94,10 @@ class BatchPoseEstimator:
         """Process one sample per row (module docstring); returns the (B,) verdict codes
         (index into :data:`VERDICTS`, -1 where ``present`` is False) and updates the state."""
         b = self.batch_size
-        positions = _rows(position_mocap, b, 3)
-        quaternions = _rows(quaternion_mocap_xyzw, b, 4)
-        rows_present = self._all_present if present is None else np.ascontiguousarray(
-            np.broadcast_to(np.asarray(present, dtype=np.bool_), (b,)))
+        positions = kernel_array(position_mocap, (b, 3))
+        quaternions = kernel_array(quaternion_mocap_xyzw, (b, 4))
+        rows_present = (self._all_present if present is None
+                        else kernel_array(present, (b,), np.bool_))
         verdicts = np.empty(b, dtype=np.int64)
         kernel.update_rows(self._constants, self._world, self._forward, int(stamp_ns),
                            positions, quaternions, rows_present, self.flags, self.state,
@@ -122,8 +123,3 @@ class BatchPoseEstimator:
 def _span(start: int, width: int) -> slice:
     return slice(start, start + width)
 
-
-def _rows(values: ArrayLike, batch: int, width: int) -> Array:
-    """A (B, width) float64 C array of an input that broadcasts to it."""
-    return np.ascontiguousarray(
-        np.broadcast_to(np.asarray(values, dtype=np.float64), (batch, width)))

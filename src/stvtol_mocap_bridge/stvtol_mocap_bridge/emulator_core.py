@@ -36,11 +36,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_mocap_bridge.arrays import kernel_array
 from stvtol_mocap_bridge.kernels.emulator import (
     NORMALS,
     UNIFORMS,
     EmulatorConstants,
     capture_rows,
+    valid_attitudes,
 )
 from stvtol_mocap_bridge.mocap_frames import MocapFrame, frame_maps
 
@@ -163,11 +165,11 @@ class MocapEmulator:
     ) -> MocapSample:
         config = self.config
         batch = self.batch_size
-        position = _rows(position_ned, batch, 3)
-        quaternion = _rows(quaternion_frd_ned, batch, 4)
+        position = kernel_array(position_ned, (batch, 3))
+        quaternion = kernel_array(quaternion_frd_ned, (batch, 4))
         # scipy's Rotation.from_quat, which the model composed with, refuses a zero, NaN or Inf
         # quaternion: so does this (every component finite, not all zero, in every row).
-        if not (np.isfinite(quaternion).all() and (quaternion != 0.0).any(axis=1).all()):
+        if not valid_attitudes(quaternion):
             raise ValueError("Found zero, NaN or Inf norm quaternions in the true attitude")
         # Every capture draws 9 normals then 2 uniforms from each row's generator.
         normals = np.empty((batch, NORMALS))
@@ -196,8 +198,3 @@ class MocapEmulator:
             quaternion_xyzw=out_quaternion, delivered=delivered, outlier=outlier,
         )
 
-
-def _rows(values: ArrayLike, batch: int, width: int) -> NDArray[np.float64]:
-    """A (B, width) float64 C array of an input that broadcasts to it."""
-    return np.ascontiguousarray(
-        np.broadcast_to(np.asarray(values, dtype=np.float64), (batch, width)))

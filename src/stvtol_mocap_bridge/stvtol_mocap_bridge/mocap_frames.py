@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from stvtol_mocap_bridge.arrays import kernel_array
 from stvtol_mocap_bridge.kernels.frames import map_quaternions_rows, map_vectors_rows
 
 
@@ -107,8 +108,8 @@ def _map(vector_map: NDArray[np.float64], quaternion_map: NDArray[np.float64],
     shapes, each its own) with the compiled rows kernels."""
     p = np.asarray(positions, dtype=np.float64)
     q = np.asarray(quaternions, dtype=np.float64)
-    p_rows = np.ascontiguousarray(p.reshape(-1, 3))
-    q_rows = np.ascontiguousarray(q.reshape(-1, 4))
+    p_rows = kernel_array(p.reshape(-1, 3), (p.size // 3, 3))
+    q_rows = kernel_array(q.reshape(-1, 4), (q.size // 4, 4))
     p_out = np.empty_like(p_rows)
     q_out = np.empty_like(q_rows)
     map_vectors_rows(vector_map, p_rows, p_out)

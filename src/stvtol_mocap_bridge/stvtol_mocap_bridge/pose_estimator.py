@@ -34,7 +34,6 @@ verdicts, counters and estimate in Python objects for the node.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -148,35 +147,31 @@ class MocapPoseEstimator:
 
     def _estimate(self, reset: bool) -> PoseEstimate:
         constants = self._batch._constants
-        row = self._batch.state[0]
-        flags = self._batch.flags[0]
+        row = self._batch.state[0].copy()  # the estimate's arrays are views of this copy
         position_filter = row[kernel.POSITION_FILTER:kernel.POSITION_FILTER + 9]
         attitude_filter = row[kernel.ATTITUDE_FILTER:kernel.ATTITUDE_FILTER + 9]
         attitude = tuple(row[kernel.ATTITUDE:kernel.ATTITUDE + 4].tolist())
-        measured = ([constants.position_variance] * 3 + [constants.attitude_variance] * 3)
+        rate = kernel.RATE_OFFSET
         p_vv, p_rr = kernel.P_VV_OFFSET, kernel.P_RR_OFFSET
-        # Isotropic velocity covariance is invariant under the NED → body rotation.
+        # Measured pose, filtered pose, twist; the isotropic velocity covariance is invariant
+        # under the NED → body rotation.
+        covariances = np.zeros((3, 36))
+        covariances[:, ::7] = [
+            [constants.position_variance] * 3 + [constants.attitude_variance] * 3,
+            [position_filter[p_vv]] * 3 + [attitude_filter[p_vv]] * 3,
+            [position_filter[p_rr]] * 3 + [attitude_filter[p_rr]] * 3]
+        pose_covariance, filtered_pose_covariance, twist_covariance = covariances.reshape(3, 6, 6)
         return PoseEstimate(
-            stamp_ns=int(flags[kernel.F_STAMP]),
-            position_ned=row[kernel.MEASURED_POSITION:kernel.MEASURED_POSITION + 3].copy(),
-            quaternion_frd_ned=row[kernel.MEASURED_QUATERNION:
-                                   kernel.MEASURED_QUATERNION + 4].copy(),
-            filtered_position_ned=position_filter[:3].copy(),
+            stamp_ns=int(self._batch.flags[0, kernel.F_STAMP]),
+            position_ned=row[kernel.MEASURED_POSITION:kernel.MEASURED_POSITION + 3],
+            quaternion_frd_ned=row[kernel.MEASURED_QUATERNION:kernel.MEASURED_QUATERNION + 4],
+            filtered_position_ned=position_filter[:3],
             filtered_quaternion_frd_ned=np.array(scipy_canonical(attitude)),
-            velocity_ned=position_filter[kernel.RATE_OFFSET:kernel.RATE_OFFSET + 3].copy(),
-            velocity_body=row[kernel.VELOCITY_BODY:kernel.VELOCITY_BODY + 3].copy(),
-            angular_rate_body=attitude_filter[kernel.RATE_OFFSET:kernel.RATE_OFFSET + 3].copy(),
-            pose_covariance=_diagonal(measured),
-            filtered_pose_covariance=_diagonal([position_filter[p_vv]] * 3
-                                               + [attitude_filter[p_vv]] * 3),
-            twist_covariance=_diagonal([position_filter[p_rr]] * 3
-                                       + [attitude_filter[p_rr]] * 3),
+            velocity_ned=position_filter[rate:rate + 3],
+            velocity_body=row[kernel.VELOCITY_BODY:kernel.VELOCITY_BODY + 3],
+            angular_rate_body=attitude_filter[rate:rate + 3],
+            pose_covariance=pose_covariance,
+            filtered_pose_covariance=filtered_pose_covariance,
+            twist_covariance=twist_covariance,
             reset=reset,
         )
-
-
-def _diagonal(values: Sequence[float]) -> NDArray[np.float64]:
-    """diag(values) as a fresh 6×6 array."""
-    matrix = np.zeros((6, 6))
-    matrix.flat[::7] = values
-    return matrix

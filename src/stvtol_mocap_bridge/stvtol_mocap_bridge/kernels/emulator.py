@@ -38,6 +38,22 @@ class EmulatorConstants(NamedTuple):
 
 
 @kernel
+def valid_attitudes(quaternions: np.ndarray) -> bool:
+    """True when every row of (B, 4) ``quaternions`` is finite and not all zero (what scipy's
+    ``Rotation.from_quat`` accepts); the caller refuses the others."""
+    for b in range(quaternions.shape[0]):
+        nonzero = False
+        for i in range(4):
+            value = quaternions[b, i]
+            if not np.isfinite(value):
+                return False
+            nonzero = nonzero or value != 0.0
+        if not nonzero:
+            return False
+    return True
+
+
+@kernel
 def _noisy(value: float, sigma: float, normal: float, outlier: bool, magnitude: float,
            direction: float, direction_norm: float) -> float:
     """p + σ·n + o·d/‖d‖ for one axis; the offset is +0.0 on a normal capture."""
@@ -94,6 +110,7 @@ def capture_rows(c: EmulatorConstants, world_inverse: np.ndarray, backward: np.n
 def warm() -> None:
     """Compile :func:`capture_rows` for the types ``MocapEmulator`` passes."""
     constants = EmulatorConstants(0.001, 0.002, 0.0, 0.0, 0.3)
+    valid_attitudes(np.array([[0.0, 0.0, 0.0, 1.0]]))
     capture_rows(constants, np.eye(3), np.eye(4), np.zeros((1, 3)),
                  np.array([[0.0, 0.0, 0.0, 1.0]]), np.ones((1, NORMALS)),
                  np.ones((1, UNIFORMS)), False, False, np.empty((1, 3)), np.empty((1, 4)),
