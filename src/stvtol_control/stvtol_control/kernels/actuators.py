@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
 from stvtol_control.kernels.scalar import clip
+from stvtol_control.rows import Array
 
 
 class ActuatorConstants(NamedTuple):
@@ -18,7 +19,7 @@ class ActuatorConstants(NamedTuple):
 
 
 @kernel
-def actuator_row(c, command, state):
+def actuator_row(c: ActuatorConstants, command: Array, state: Array) -> None:
     """Advance (δ_a [rad], σ_a) in ``state`` one period toward ``command`` (δ, σ_T)."""
     target = command[0] + (state[0] - command[0]) * c.servo_decay
     state[0] = state[0] + clip(target - state[0], -c.max_step, c.max_step)
@@ -27,7 +28,7 @@ def actuator_row(c, command, state):
 
 
 @kernel
-def actuator_rows(c, command, state):
+def actuator_rows(c: ActuatorConstants, command: Array, state: Array) -> None:
     """:func:`actuator_row` for each row of (B, 2) arrays."""
     for b in range(command.shape[0]):
         actuator_row(c, command[b], state[b])

@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
 from stvtol_control.kernels.scalar import clip, minimum
+from stvtol_control.rows import Array
 
 
 class LimitConstants(NamedTuple):
@@ -23,7 +24,8 @@ class LimitConstants(NamedTuple):
 
 
 @kernel
-def allocate_row(c, longitudinal, lateral, command, saturated, flags):
+def allocate_row(c: LimitConstants, longitudinal: Array, lateral: Array, command: Array,
+                 saturated: Array, flags: Array) -> None:
     """One row: (δ, σ_T), (δ_roll, Δσ_yaw) → ``command`` = [δ_L, δ_R, σ_L, σ_R],
     ``saturated`` = the clipped (δ, σ_T), ``flags`` = [δ clipped, σ_T clipped, δ_roll cut,
     Δσ_yaw cut] (1.0/0.0). Units: rad and throttle [0..1]."""
@@ -46,7 +48,8 @@ def allocate_row(c, longitudinal, lateral, command, saturated, flags):
 
 
 @kernel
-def allocate_rows(c, longitudinal, lateral, command, saturated, flags):
+def allocate_rows(c: LimitConstants, longitudinal: Array, lateral: Array, command: Array,
+                  saturated: Array, flags: Array) -> None:
     """:func:`allocate_row` for each row of (B, 2) inputs into (B, 4), (B, 2), (B, 4)."""
     for b in range(longitudinal.shape[0]):
         allocate_row(c, longitudinal[b], lateral[b], command[b], saturated[b], flags[b])

@@ -17,10 +17,12 @@ from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
 from stvtol_control.kernels.model import (
+    ChannelConstants,
     channel_accelerations,
     input_matrix_row,
     interior_input,
 )
+from stvtol_control.rows import Array
 
 
 class EsmcConstants(NamedTuple):
@@ -37,7 +39,7 @@ class EsmcConstants(NamedTuple):
 
 
 @kernel
-def condition_number(b00, b01, b10, b11):
+def condition_number(b00: float, b01: float, b10: float, b11: float) -> tuple[float, float]:
     """(det B, cond₂ B) of a 2×2 matrix: σ_max/σ_min = (‖B‖²_F + √(‖B‖⁴_F − 4 det²))/(2|det|);
     inf when B is singular or not finite."""
     det = b00 * b11 - b01 * b10
@@ -52,8 +54,9 @@ def condition_number(b00, b01, b10, b11):
 
 
 @kernel
-def esmc_row(m, g, estimate, disturbance, x1_ref, x2_ref, x2_ref_rate, previous, horizontal,
-             actuator_state, u, s, check):
+def esmc_row(m: ChannelConstants, g: EsmcConstants, estimate: Array, disturbance: Array,
+             x1_ref: Array, x2_ref: Array, x2_ref_rate: Array, previous: Array, horizontal: Array,
+             actuator_state: Array, u: Array, s: Array, check: Array) -> None:
     """One row: ``u`` = (δ [rad], σ_T) before saturation, ``s`` the sliding variable
     (rad/s, m/s), ``check`` = (det B, cond B). ``estimate`` (θ̂, ẑ, q̂, ŵ), references
     x₁ᵣ, x₂ᵣ, ẋ₂ᵣ, ``previous`` u_p, ``horizontal`` (x, u), ``actuator_state`` u_a."""
@@ -92,8 +95,9 @@ def esmc_row(m, g, estimate, disturbance, x1_ref, x2_ref, x2_ref_rate, previous,
 
 
 @kernel
-def esmc_rows(m, g, estimate, disturbance, x1_ref, x2_ref, x2_ref_rate, previous, horizontal,
-              actuator_state, u, s, check):
+def esmc_rows(m: ChannelConstants, g: EsmcConstants, estimate: Array, disturbance: Array,
+              x1_ref: Array, x2_ref: Array, x2_ref_rate: Array, previous: Array, horizontal: Array,
+              actuator_state: Array, u: Array, s: Array, check: Array) -> None:
     """:func:`esmc_row` for each row of (B, ·) arrays."""
     for b in range(estimate.shape[0]):
         esmc_row(m, g, estimate[b], disturbance[b], x1_ref[b], x2_ref[b], x2_ref_rate[b],

@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
+from stvtol_control.rows import Array
 
 
 class LateralConstants(NamedTuple):
@@ -21,7 +22,8 @@ class LateralConstants(NamedTuple):
 
 
 @kernel
-def lateral_row(c, angles, rates, dt, integrate, integral, out):
+def lateral_row(c: LateralConstants, angles: Array, rates: Array, dt: float, integrate: int,
+                integral: Array, out: Array) -> None:
     """One row: ``out`` = (δ_roll [rad], Δσ_yaw [throttle]) for attitude errors (e_φ, e_ψ)
     [rad] and rates (p, r) [rad/s]; ∫e += e·Δt when ``integrate`` ≠ 0."""
     gains = (c.roll_input_gain, c.yaw_input_gain)
@@ -34,7 +36,8 @@ def lateral_row(c, angles, rates, dt, integrate, integral, out):
 
 
 @kernel
-def lateral_rows(c, angles, rates, dt, integrate, integral, out):
+def lateral_rows(c: LateralConstants, angles: Array, rates: Array, dt: float, integrate: int,
+                 integral: Array, out: Array) -> None:
     """:func:`lateral_row` for each row of (B, 2) arrays."""
     for b in range(angles.shape[0]):
         lateral_row(c, angles[b], rates[b], dt, integrate, integral[b], out[b])

@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
+from stvtol_control.rows import Array
 from stvtol_dynamics.kernels import VehicleConstants, nominal_accelerations
 
 
@@ -37,7 +38,9 @@ class ChannelConstants(NamedTuple):
 
 
 @kernel
-def channel_accelerations(c, velocity_x, velocity_z, pitch, pitch_rate, deflection, throttle):
+def channel_accelerations(c: ChannelConstants, velocity_x: float, velocity_z: float, pitch: float,
+                          pitch_rate: float, deflection: float,
+                          throttle: float) -> tuple[float, float]:
     """a = (q̇ [rad/s²], ẇ [m/s²]) of the nominal model at (u, w, θ, q) and (δ, σ_T)."""
     _, w_dot, q_dot = nominal_accelerations(c.vehicle, velocity_x, velocity_z, pitch,
                                             pitch_rate, deflection, throttle)
@@ -45,7 +48,7 @@ def channel_accelerations(c, velocity_x, velocity_z, pitch, pitch_rate, deflecti
 
 
 @kernel
-def accelerations_rows(c, state, inputs, out):
+def accelerations_rows(c: ChannelConstants, state: Array, inputs: Array, out: Array) -> None:
     """a(x, u) for each row: ``state`` (N, 6), ``inputs`` (N, 2) → ``out`` (N, 2)."""
     for n in range(state.shape[0]):
         x = state[n]
@@ -54,7 +57,9 @@ def accelerations_rows(c, state, inputs, out):
 
 
 @kernel
-def split_row(c, velocity_x, velocity_z, pitch, pitch_rate, deflection, throttle):
+def split_row(c: ChannelConstants, velocity_x: float, velocity_z: float, pitch: float,
+              pitch_rate: float, deflection: float,
+              throttle: float) -> tuple[float, float, float, float]:
     """(f_q, f_w, b_q, b_w): f = a(x, u₀), b = a(x, u) − a(x, u₀) (the observers' split)."""
     a_q, a_w = channel_accelerations(c, velocity_x, velocity_z, pitch, pitch_rate, deflection,
                                      throttle)
@@ -64,7 +69,7 @@ def split_row(c, velocity_x, velocity_z, pitch, pitch_rate, deflection, throttle
 
 
 @kernel
-def split_rows(c, state, inputs, f, b):
+def split_rows(c: ChannelConstants, state: Array, inputs: Array, f: Array, b: Array) -> None:
     """:func:`split_row` for each row: (N, 6), (N, 2) → f (N, 2), b (N, 2)."""
     for n in range(state.shape[0]):
         x = state[n]
@@ -73,7 +78,8 @@ def split_rows(c, state, inputs, f, b):
 
 
 @kernel
-def f_and_jacobians_row(c, velocity_x, velocity_z, pitch, pitch_rate, f, j1, j2):
+def f_and_jacobians_row(c: ChannelConstants, velocity_x: float, velocity_z: float, pitch: float,
+                        pitch_rate: float, f: Array, j1: Array, j2: Array) -> None:
     """f = a(x, u₀) into ``f`` (2,), J₁ = ∂f/∂(θ, z) into ``j1`` (4,, row-major, z column 0),
     J₂ = ∂f/∂(q, w) into ``j2`` (4,) by central differences (rows q̇, ẇ)."""
     d0, s0 = c.reference_deflection, c.reference_throttle
@@ -94,7 +100,7 @@ def f_and_jacobians_row(c, velocity_x, velocity_z, pitch, pitch_rate, f, j1, j2)
 
 
 @kernel
-def f_and_jacobians_rows(c, state, f, j1, j2):
+def f_and_jacobians_rows(c: ChannelConstants, state: Array, f: Array, j1: Array, j2: Array) -> None:
     """:func:`f_and_jacobians_row` for each row: (N, 6) → (N, 2), (N, 4), (N, 4)."""
     for n in range(state.shape[0]):
         x = state[n]
@@ -102,7 +108,9 @@ def f_and_jacobians_rows(c, state, f, j1, j2):
 
 
 @kernel
-def input_matrix_row(c, velocity_x, velocity_z, pitch, pitch_rate, deflection, throttle):
+def input_matrix_row(c: ChannelConstants, velocity_x: float, velocity_z: float, pitch: float,
+                     pitch_rate: float, deflection: float,
+                     throttle: float) -> tuple[float, float, float, float]:
     """B = ∂(q̇, ẇ)/∂(δ, σ_T) at (x, u) by central differences: (B₀₀, B₀₁, B₁₀, B₁₁), rows
     (q̇, ẇ), columns (δ, σ_T) [rad/s² per rad, per throttle; m/s² likewise]."""
     h = c.deflection_step
@@ -120,7 +128,8 @@ def input_matrix_row(c, velocity_x, velocity_z, pitch, pitch_rate, deflection, t
 
 
 @kernel
-def accelerations_and_input_matrix_rows(c, state, inputs, matrix_inputs, a, b):
+def accelerations_and_input_matrix_rows(c: ChannelConstants, state: Array, inputs: Array,
+                                        matrix_inputs: Array, a: Array, b: Array) -> None:
     """a(x, u) into ``a`` (N, 2) and B(x, u_B) into ``b`` (N, 4) for each row of ``state``
     (N, 6), ``inputs`` u (N, 2) and ``matrix_inputs`` u_B (N, 2)."""
     for n in range(state.shape[0]):
@@ -132,7 +141,7 @@ def accelerations_and_input_matrix_rows(c, state, inputs, matrix_inputs, a, b):
 
 
 @kernel
-def interior_input(c, deflection, throttle):
+def interior_input(c: ChannelConstants, deflection: float, throttle: float) -> tuple[float, float]:
     """(δ, σ_T) pulled ``interior_margin`` inside the actuator box (NaN passes): the nominal
     model clips its inputs, so a central difference at a limit would see half the slope."""
     limit = c.interior_deflection
@@ -149,7 +158,7 @@ def interior_input(c, deflection, throttle):
 
 
 @kernel
-def interior_input_rows(c, inputs, out):
+def interior_input_rows(c: ChannelConstants, inputs: Array, out: Array) -> None:
     """:func:`interior_input` for each row of (N, 2)."""
     for n in range(inputs.shape[0]):
         out[n, 0], out[n, 1] = interior_input(c, inputs[n, 0], inputs[n, 1])

@@ -29,10 +29,12 @@ import numpy as np
 from stvtol_common.compiled import kernel
 from stvtol_control.kernels.actuators import ActuatorConstants, actuator_row
 from stvtol_control.kernels.model import (
+    ChannelConstants,
     channel_accelerations,
     f_and_jacobians_row,
     split_row,
 )
+from stvtol_control.rows import Array
 
 #: Observer kinds as the kernels number them.
 LESO, LESOF, SCFO = 0, 1, 2
@@ -54,7 +56,7 @@ class ObserverConstants(NamedTuple):
 
 
 @kernel
-def fal(error, alpha, delta):
+def fal(error: float, alpha: float, delta: float) -> float:
     """Han's fal: e/δ^(1−α) for |e| ≤ δ, |e|^α sgn(e) otherwise (docs/design.md §7)."""
     magnitude = abs(error)
     if magnitude <= delta:
@@ -67,7 +69,8 @@ def fal(error, alpha, delta):
 
 
 @kernel
-def refresh_row(m, uses_jacobians, z, horizontal, f, j1, j2):
+def refresh_row(m: ChannelConstants, uses_jacobians: int, z: Array, horizontal: Array, f: Array,
+                j1: Array, j2: Array) -> None:
     """f(x̂) = a(x̂, u₀) (and J₁, J₂ when ``uses_jacobians`` ≠ 0) at the estimate."""
     if uses_jacobians != 0:
         f_and_jacobians_row(m, horizontal[1], z[3], z[0], z[2], f, j1, j2)
@@ -77,15 +80,18 @@ def refresh_row(m, uses_jacobians, z, horizontal, f, j1, j2):
 
 
 @kernel
-def refresh_rows(m, uses_jacobians, z, horizontal, f, j1, j2):
+def refresh_rows(m: ChannelConstants, uses_jacobians: int, z: Array, horizontal: Array, f: Array,
+                 j1: Array, j2: Array) -> None:
     """:func:`refresh_row` for each row."""
     for b in range(z.shape[0]):
         refresh_row(m, uses_jacobians, z[b], horizontal[b], f[b], j1[b], j2[b])
 
 
 @kernel
-def observer_row(m, o, gains, dt, y, command, rates, z, horizontal, f, j1, j2, started,
-                 actuators, lag, last_error):
+def observer_row(m: ChannelConstants, o: ObserverConstants, gains: Array, dt: float, y: Array,
+                 command: Array, rates: Array, z: Array, horizontal: Array, f: Array, j1: Array,
+                 j2: Array, started: Array, actuators: Array, lag: Array,
+                 last_error: Array) -> None:
     """One update of one row (module docstring), in place. ``gains`` (2, 4) per channel
     (β₁..β₄, zero-padded), ``y`` (θ [rad], z [m]) NaN = no measurement, ``command`` (δ [rad],
     σ_T), ``rates`` (q [rad/s], w [m/s]) for the start, ``started`` (1,) 1/0."""
@@ -156,8 +162,10 @@ def observer_row(m, o, gains, dt, y, command, rates, z, horizontal, f, j1, j2, s
 
 
 @kernel
-def observer_rows(m, o, gains, dt, y, command, rates, z, horizontal, f, j1, j2, started,
-                  actuators, lag, last_error):
+def observer_rows(m: ChannelConstants, o: ObserverConstants, gains: Array, dt: float, y: Array,
+                  command: Array, rates: Array, z: Array, horizontal: Array, f: Array, j1: Array,
+                  j2: Array, started: Array, actuators: Array, lag: Array,
+                  last_error: Array) -> None:
     """:func:`observer_row` for each row of (B, ·) arrays (``started`` (B, 1))."""
     for b in range(z.shape[0]):
         observer_row(m, o, gains, dt, y[b], command[b], rates[b], z[b], horizontal[b], f[b],

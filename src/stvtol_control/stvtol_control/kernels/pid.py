@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
 from stvtol_control.kernels.scalar import sign
+from stvtol_control.rows import Array
 
 
 class PidConstants(NamedTuple):
@@ -29,8 +30,9 @@ class PidConstants(NamedTuple):
 
 
 @kernel
-def pid_row(c, y, rate, ref, ref_rate, gain, dt, integrate, integral, last_saturated,
-            last_direction, out):
+def pid_row(c: PidConstants, y: Array, rate: Array, ref: Array, ref_rate: Array, gain: Array,
+            dt: float, integrate: int, integral: Array, last_saturated: Array,
+            last_direction: Array, out: Array) -> None:
     """One row: ``out`` = u = (δ, σ_T) before saturation; updates ``integral`` (∫e [rad·s,
     m·s]) when ``integrate`` ≠ 0. ``gain`` = (B₀₀, B₁₁) at (x, u_p); ``last_saturated`` (1/0)
     and ``last_direction`` (sign of unsaturated − saturated) from the last allocation."""
@@ -48,8 +50,9 @@ def pid_row(c, y, rate, ref, ref_rate, gain, dt, integrate, integral, last_satur
 
 
 @kernel
-def pid_rows(c, y, rate, ref, ref_rate, gain, dt, integrate, integral, last_saturated,
-             last_direction, out):
+def pid_rows(c: PidConstants, y: Array, rate: Array, ref: Array, ref_rate: Array, gain: Array,
+             dt: float, integrate: int, integral: Array, last_saturated: Array,
+             last_direction: Array, out: Array) -> None:
     """:func:`pid_row` for each row of (B, 2) arrays."""
     for b in range(y.shape[0]):
         pid_row(c, y[b], rate[b], ref[b], ref_rate[b], gain[b], dt, integrate, integral[b],
@@ -57,7 +60,8 @@ def pid_rows(c, y, rate, ref, ref_rate, gain, dt, integrate, integral, last_satu
 
 
 @kernel
-def note_saturation_rows(unsaturated, saturated, last_saturated, last_direction):
+def note_saturation_rows(unsaturated: Array, saturated: Array, last_saturated: Array,
+                         last_direction: Array) -> None:
     """What the allocation did to the PID's last output (B, 2): cut (1/0) and the sign of
     unsaturated − saturated (anti-windup)."""
     for b in range(unsaturated.shape[0]):

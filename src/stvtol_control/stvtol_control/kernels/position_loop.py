@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
 from stvtol_control.kernels.scalar import clip, sign
+from stvtol_control.rows import Array
 
 
 class PositionConstants(NamedTuple):
@@ -27,7 +28,8 @@ class PositionConstants(NamedTuple):
 
 
 @kernel
-def position_loop_row(c, x, u, x_ref, u_ref, dt, integrate, integral):
+def position_loop_row(c: PositionConstants, x: float, u: float, x_ref: float, u_ref: float,
+                      dt: float, integrate: int, integral: float) -> tuple[float, float, float]:
     """One row: (θ_d [rad], saturated 1/0, new ∫e_x [m·s]) for position x [m], velocity
     u [m/s] and their references; ∫e_x grows by e_x·Δt when ``integrate`` ≠ 0 unless the
     tilt is saturated in the error's direction."""
@@ -43,7 +45,9 @@ def position_loop_row(c, x, u, x_ref, u_ref, dt, integrate, integral):
 
 
 @kernel
-def position_loop_rows(c, x, u, x_ref, u_ref, dt, integrate, integral, out, saturated):
+def position_loop_rows(c: PositionConstants, x: Array, u: Array, x_ref: Array, u_ref: Array,
+                       dt: float, integrate: int, integral: Array, out: Array,
+                       saturated: Array) -> None:
     """:func:`position_loop_row` over (B,) arrays: θ_d into ``out``, flags into ``saturated``,
     ∫e_x updated in place."""
     for b in range(x.shape[0]):

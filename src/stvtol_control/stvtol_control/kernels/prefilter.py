@@ -5,10 +5,12 @@ r̈ = ω²(s − r) − 2ω ṙ, integrated exactly over Δt with the input held
 from __future__ import annotations
 
 from stvtol_common.compiled import kernel
+from stvtol_control.rows import Array
 
 
 @kernel
-def prefilter_rows(phi, gamma, omega, state, target, out):
+def prefilter_rows(phi: Array, gamma: Array, omega: Array, state: Array, target: Array,
+                   out: Array) -> None:
     """Each of N channels: ``phi`` (N, 4) row-major Φ, ``gamma`` (N, 2), ``omega`` (N,)
     [rad/s], ``state`` (N, 2) = (r, ṙ) advanced in place toward ``target`` (N,);
     ``out`` (N, 3) = (r, ṙ, r̈) at the new instant."""

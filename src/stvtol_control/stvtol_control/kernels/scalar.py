@@ -12,7 +12,7 @@ from stvtol_common.compiled import kernel
 
 
 @kernel
-def minimum(a, b):
+def minimum(a: float, b: float) -> float:
     """``np.minimum(a, b)``: the smaller value, NaN if either is NaN."""
     if math.isnan(a) or math.isnan(b):
         return math.nan
@@ -20,7 +20,7 @@ def minimum(a, b):
 
 
 @kernel
-def clip(value, low, high):
+def clip(value: float, low: float, high: float) -> float:
     """``np.clip(value, low, high)`` = min(max(value, low), high); NaN in any argument → NaN."""
     if math.isnan(value) or math.isnan(low) or math.isnan(high):
         return math.nan
@@ -32,7 +32,7 @@ def clip(value, low, high):
 
 
 @kernel
-def sign(value):
+def sign(value: float) -> float:
     """``np.sign``: −1, 0 or 1, NaN for NaN."""
     if value > 0.0:
         return 1.0
