@@ -11,6 +11,10 @@ from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
+#: C-contiguous, aligned and writeable: the one array type the kernels are compiled for (a
+#: read-only view, e.g. of ``np.broadcast_to``, would be another specialisation to compile).
+KERNEL_ARRAY = "CAW"
+
 
 def as_rows(*pairs: tuple[ArrayLike, int]) -> tuple[tuple[int, ...], list[Array]]:
     """(leading shape, arrays) for ``(array, size)`` pairs: each array (..., size) broadcast
@@ -21,10 +25,12 @@ def as_rows(*pairs: tuple[ArrayLike, int]) -> tuple[tuple[int, ...], list[Array]
         if array.ndim == 0 or array.shape[-1] != size:
             raise ValueError(f"expected an array (..., {size}), got shape {array.shape}")
     if all(array.ndim == 1 for array in arrays):
-        return (), [np.ascontiguousarray(array).reshape(1, -1) for array in arrays]
+        return (), [np.require(array, requirements=KERNEL_ARRAY).reshape(1, -1)
+                    for array in arrays]
     lead = np.broadcast_shapes(*(array.shape[:-1] for array in arrays))
-    return lead, [np.ascontiguousarray(np.broadcast_to(array, lead + array.shape[-1:]))
-                  .reshape(-1, array.shape[-1]) for array in arrays]
+    return lead, [np.require(np.broadcast_to(array, lead + array.shape[-1:]),
+                             requirements=KERNEL_ARRAY).reshape(-1, array.shape[-1])
+                  for array in arrays]
 
 
 def from_rows(lead: tuple[int, ...], rows: Array) -> Array:
