@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import solve_discrete_are
 
+from stvtol_mocap_bridge.arrays import kernel_array
 from stvtol_mocap_bridge.kernels import cv_filter as kernels
 
 
@@ -85,7 +86,8 @@ def predict(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Time update: S⁻ = F S, P⁻ = F P Fᵀ + Q (``kernels.cv_filter.cv_predict``)."""
     blocks, shape = _blocks(state, covariance)
-    dts = np.ascontiguousarray(np.broadcast_to(np.asarray(dt, dtype=np.float64), shape).ravel())
+    dts = kernel_array(np.broadcast_to(np.asarray(dt, dtype=np.float64), shape).reshape(-1),
+                       (len(blocks),))
     kernels.cv_predict_rows(blocks, dts, float(acceleration_psd))
     return _unblock(blocks, shape)
 
@@ -100,8 +102,9 @@ def update(
     (``kernels.cv_filter.cv_update``).
     """
     blocks, shape = _blocks(state, covariance)
-    residuals = np.ascontiguousarray(
-        np.broadcast_to(np.asarray(residual, dtype=np.float64), shape + (3,)).reshape(-1, 3))
+    residuals = kernel_array(
+        np.broadcast_to(np.asarray(residual, dtype=np.float64), shape + (3,)).reshape(-1, 3),
+        (len(blocks), 3))
     kernels.cv_update_rows(blocks, residuals, float(measurement_variance))
     return _unblock(blocks, shape)
 

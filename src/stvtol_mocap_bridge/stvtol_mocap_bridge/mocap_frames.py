@@ -70,7 +70,7 @@ def _world_and_body(convention: MocapFrame) -> tuple[Rotation, Rotation]:
 
 
 class FrameMaps(NamedTuple):
-    """The linear maps of one convention (float64, C order): p_ned = world · p_m,
+    """The linear maps of one convention (float64, C order, read-only): p_ned = world · p_m,
     q_ned ∝ forward · q_m, p_m = world_inverse · p_ned, q_m ∝ backward · q_ned."""
 
     world: NDArray[np.float64]  # W (3×3)
@@ -95,10 +95,14 @@ def _frame_maps(convention: MocapFrame) -> FrameMaps:
     backward = np.stack(
         [(world.inv() * Rotation.from_quat(e) * body.inv()).as_quat() for e in basis], axis=1)
     world_matrix = world.as_matrix()
-    # Writable C arrays: the type the kernels were warmed for (a read-only array would be a
-    # second specialisation).
-    return FrameMaps(*(np.ascontiguousarray(m, dtype=np.float64)
+    # Read-only C arrays, shared by every user of the convention: constants, not state (an
+    # object-graph walk such as the envelope's state discovery must not take a 3×3 or 4×4 map
+    # for per-row memory when B is 3 or 4). The kernels are warmed for read-only maps.
+    maps = FrameMaps(*(np.ascontiguousarray(m, dtype=np.float64)
                        for m in (world_matrix, forward, world_matrix.T, backward)))
+    for matrix in maps:
+        matrix.flags.writeable = False
+    return maps
 
 
 def _map(vector_map: NDArray[np.float64], quaternion_map: NDArray[np.float64],

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from stvtol_common.compiled import kernel
-from stvtol_mocap_bridge.kernels.frames import map_quaternion, map_vector
+from stvtol_mocap_bridge.kernels.frames import constant_matrix, map_quaternion, map_vector
 from stvtol_mocap_bridge.kernels.quaternion import quaternion_product, rotvec_to_quaternion
 
 #: Variates per capture and run (the draw order of ``emulator_core``).
@@ -111,7 +111,7 @@ def warm() -> None:
     """Compile :func:`capture_rows` for the types ``MocapEmulator`` passes."""
     constants = EmulatorConstants(0.001, 0.002, 0.0, 0.0, 0.3)
     valid_attitudes(np.array([[0.0, 0.0, 0.0, 1.0]]))
-    capture_rows(constants, np.eye(3), np.eye(4), np.zeros((1, 3)),
+    capture_rows(constants, constant_matrix(3), constant_matrix(4), np.zeros((1, 3)),
                  np.array([[0.0, 0.0, 0.0, 1.0]]), np.ones((1, NORMALS)),
                  np.ones((1, UNIFORMS)), False, False, np.empty((1, 3)), np.empty((1, 4)),
                  np.empty(1, dtype=np.bool_), np.empty(1, dtype=np.bool_))

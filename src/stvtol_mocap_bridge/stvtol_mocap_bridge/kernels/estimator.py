@@ -38,7 +38,7 @@ from stvtol_mocap_bridge.kernels.cv_filter import (
     cv_predict,
     cv_update,
 )
-from stvtol_mocap_bridge.kernels.frames import map_quaternion, map_vector
+from stvtol_mocap_bridge.kernels.frames import constant_matrix, map_quaternion, map_vector
 from stvtol_mocap_bridge.kernels.quaternion import (
     normalised,
     quaternion_product,
@@ -269,6 +269,6 @@ def warm() -> None:
     counters = np.zeros((1, COUNTERS), dtype=np.int64)
     verdicts = np.empty(1, dtype=np.int64)
     for stamp in (0, 5_000_000):
-        update_rows(constants, np.eye(3), np.eye(4), stamp, np.zeros((1, 3)),
+        update_rows(constants, constant_matrix(3), constant_matrix(4), stamp, np.zeros((1, 3)),
                     np.array([[0.0, 0.0, 0.0, 1.0]]), np.ones(1, dtype=np.bool_), flags, state,
                     counters, verdicts)

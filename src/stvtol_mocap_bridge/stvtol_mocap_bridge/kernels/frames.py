@@ -57,9 +57,18 @@ def map_quaternions_rows(matrix: np.ndarray, quaternions: np.ndarray, out: np.nd
         out[b, 3] = w
 
 
+def constant_matrix(size: int) -> np.ndarray:
+    """A read-only (size, size) float64 C array: the type of ``mocap_frames.frame_maps``' maps,
+    for the warm-ups."""
+    matrix = np.eye(size)
+    matrix.flags.writeable = False
+    return matrix
+
+
 def warm() -> None:
-    """Compile the rows kernels for (N, n) float64 C arrays (the ``mocap_frames`` callers)."""
+    """Compile the rows kernels for (N, n) float64 C arrays and read-only maps (the
+    ``mocap_frames`` callers)."""
     vectors = np.zeros((1, 3))
     quaternions = np.array([[0.0, 0.0, 0.0, 1.0]])
-    map_vectors_rows(np.eye(3), vectors, np.empty((1, 3)))
-    map_quaternions_rows(np.eye(4), quaternions, np.empty((1, 4)))
+    map_vectors_rows(constant_matrix(3), vectors, np.empty((1, 3)))
+    map_quaternions_rows(constant_matrix(4), quaternions, np.empty((1, 4)))
