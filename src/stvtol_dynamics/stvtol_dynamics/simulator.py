@@ -124,9 +124,6 @@ class WindWall:
         """Signed distance n·p − x [m] of NED positions (..., 3) past the plane (≥ 0: hit)."""
         p = np.asarray(position, dtype=float)
         n = self.normal
-        if p.ndim == 1:
-            north, east, _ = p.tolist()
-            return north * n[0] + east * n[1] - self.x
         return p[..., 0] * n[0] + p[..., 1] * n[1] - self.x
 
     def describe(self) -> str:

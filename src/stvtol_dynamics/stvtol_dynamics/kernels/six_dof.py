@@ -3,7 +3,8 @@
 State ``[p_NED (3), v_NED (3), q_xyzw (4) body FRD → NED, ω_body = (p, q, r) (3),
 T_L, T_R, δ_L, δ_R]``. Thrust unit i sits at r_i = (l_T, ∓y_p, 0) (left at −y) and pushes
 F_i = T_i(cos δ_i, 0, −sin δ_i); its propeller's reaction torque is ∓Q_i along the thrust axis
-(counter-rotating pair: left +, right −, so it cancels for symmetric inputs). Equations:
+(counter-rotating pair: −Q_L along the left axis, +Q_R along the right one, so it cancels for
+symmetric inputs). Equations:
 
     ṗ = v
     m v̇ = R(q)(F_thrust + F_aero) + m g e_z + m (d_u, 0, d_w)
