@@ -19,11 +19,13 @@ Assumptions and constants:
   point in the wall frame and rotating the wind back (:class:`FanArrayGeometry`).
 * Outside the jet (r_i > 3b for every fan, where the Gaussian is < 2·10⁻⁸) and behind the
   wall (d < 0) the air is calm: exactly 0.
+
+The formula is the compiled kernel :func:`stvtol_wind.kernels.fawg.jet_wind_row`; one point
+(the node, every tick) and a batch of points both go through its rows kernel.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -32,9 +34,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from stvtol_wind.checks import positive
 from stvtol_wind.fawg_geometry import FanArrayGeometry
+from stvtol_wind.kernels.fawg import CUTOFF_WIDTHS, JetConstants, jet_wind_rows
 
-#: Jets are cut off beyond this many widths b (calm outside).
-CUTOFF_WIDTHS = 3.0
+__all__ = ["CUTOFF_WIDTHS", "DEFAULT_SPREAD_RATE", "FanJetFlow"]
+
 DEFAULT_SPREAD_RATE = 0.11
 
 
@@ -42,10 +45,9 @@ DEFAULT_SPREAD_RATE = 0.11
 class FanJetFlow:
     """Superposed Gaussian fan jets of a :class:`FanArrayGeometry`; ``spread_rate`` k > 0.
 
-    The fan centres and b₀ depend on the (frozen) geometry only: computed once
-    (``cached_property``), not on every :meth:`wind_at` — the node calls it at 200 Hz, for one
-    point, whose distance, width and magnitude are then Python floats (the same operations as
-    the batch path, tested equal).
+    The fan centres, b₀ and the kernel's constants depend on the (frozen) geometry only:
+    computed once (``cached_property``), not on every :meth:`wind_at` (the node calls it at
+    200 Hz).
     """
 
     geometry: FanArrayGeometry
@@ -69,38 +71,28 @@ class FanJetFlow:
         """b(d) = b₀ + k·d [m] for d ≥ 0."""
         return self.outlet_width + self.spread_rate * np.maximum(np.asarray(distance, float), 0.0)
 
+    @cached_property
+    def constants(self) -> JetConstants:
+        """The flow kernel's constants (wall x, b₀, k, the wall azimuth's cos and sin)."""
+        azimuth = np.radians(self.geometry.azimuth_deg)
+        return JetConstants(
+            wall_x=self.geometry.wall_x, outlet_width=float(self.outlet_width),
+            spread_rate=float(self.spread_rate), rotated=int(self.geometry.azimuth_deg != 0.0),
+            cos_azimuth=float(np.cos(azimuth)), sin_azimuth=float(np.sin(azimuth)))
+
     def wind_at(self, positions_ned: ArrayLike, outlet_speeds: ArrayLike) -> NDArray[np.float64]:
         """Wind velocity (NED, [m/s]) at ``positions_ned`` (batch + (3,)) for per-fan outlet
         speeds (batch + (R, C), broadcastable), shape batch + (3,)."""
-        positions = self.geometry.to_wall_frame(np.asarray(positions_ned, dtype=float))
+        positions = np.asarray(positions_ned, dtype=float)
         batch_shape = positions.shape[:-1]
         grid_shape = batch_shape + (self.geometry.rows, self.geometry.cols)
         speeds = np.asarray(outlet_speeds, dtype=float)
         if speeds.shape != grid_shape:
             speeds = np.broadcast_to(speeds, grid_shape)
-        speeds = speeds.reshape(batch_shape + (-1,))
+        rows = int(np.prod(batch_shape, dtype=np.int64))
+        wind = np.empty((rows, 3))
         center_y, center_z = self.fan_centers
-        if not batch_shape:  # one point (the node, every tick): its scalars on floats
-            # The same rounding as before this shortcut: numpy squares an array as x·x (the
-            # widths), a scalar ** 2 (the width ratio) goes through pow().
-            x, y, z = positions.tolist()
-            distance = self.geometry.wall_x - x
-            width = float(self.outlet_width + self.spread_rate * max(distance, 0.0))
-            cutoff, ratio = CUTOFF_WIDTHS * width, float(self.outlet_width / width)
-            dy, dz = y - center_y, z - center_z
-            r2 = dy * dy + dz * dz
-            weight = np.where(r2 <= cutoff * cutoff, np.exp(-2.0 * r2 / (width * width)), 0.0)
-            momentum = np.sum(speeds**2 * weight) * ratio**2
-            magnitude = math.sqrt(momentum) if distance >= 0.0 else 0.0
-            return self.geometry.from_wall_frame(np.array([-magnitude, 0.0, 0.0]))
-        distance = self.geometry.wall_x - positions[..., 0]
-        width = self.jet_width(distance)[..., None]
-        dy = positions[..., 1, None] - center_y
-        dz = positions[..., 2, None] - center_z
-        r2 = dy * dy + dz * dz
-        weight = np.where(r2 <= (CUTOFF_WIDTHS * width) ** 2, np.exp(-2.0 * r2 / width**2), 0.0)
-        momentum = np.sum(speeds**2 * weight, axis=-1) * (self.outlet_width / width[..., 0]) ** 2
-        magnitude = np.where(distance >= 0.0, np.sqrt(momentum), 0.0)
-        wind = np.zeros(batch_shape + (3,))
-        wind[..., 0] = -magnitude
-        return self.geometry.from_wall_frame(wind)
+        jet_wind_rows(self.constants, center_y, center_z,
+                      np.ascontiguousarray(positions.reshape(rows, 3)),
+                      np.ascontiguousarray(speeds.reshape(rows, -1)), wind)
+        return wind.reshape(batch_shape + (3,))

@@ -13,6 +13,7 @@ command; the row's own generator, :mod:`stvtol_wind.noise`), U_max the outlet sp
 duty (duty ↦ speed is linear: assumed). While stopped the duty is 0. Between commands the
 fans follow with their spin-up lag (:mod:`stvtol_wind.fawg_fans`) and the flow model
 (:mod:`stvtol_wind.fawg_flow`) gives the wind at any point from the current outlet speeds.
+The duty, the spin-up and the flow are compiled kernels (:mod:`stvtol_wind.kernels.fawg`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from stvtol_wind.fawg_fans import FanSpinUp
 from stvtol_wind.fawg_flow import DEFAULT_SPREAD_RATE, FanJetFlow
 from stvtol_wind.fawg_geometry import FanArrayGeometry
 from stvtol_wind.fawg_profile import Profile
+from stvtol_wind.kernels.fawg import duty_rows
 from stvtol_wind.noise import RowNormals
 from stvtol_wind.ou import OrnsteinUhlenbeck
 
@@ -128,13 +130,16 @@ class FanArrayWindGenerator:
         target = self.profile.target_speeds(
             profile_time, self.geometry.row_height_fraction(), self.geometry.cols
         )
-        target = np.broadcast_to(target, grid)
+        rows = int(np.prod(self.batch_shape, dtype=np.int64))
         if self._turbulence is not None:
-            target = target * (1.0 + self._turbulence.value.reshape(grid))
-        duty = target / self.settings.max_outlet_speed
-        if np.any(duty > 1.0):
+            turbulence = np.ascontiguousarray(self._turbulence.value.reshape(rows, -1))
+        else:
+            turbulence = np.zeros((rows, self.geometry.fan_count))
+        duty = np.empty((rows, self.geometry.fan_count))
+        if duty_rows(np.ascontiguousarray(target, dtype=float).reshape(-1), turbulence,
+                     float(self.settings.max_outlet_speed), duty):
             self.saturated_commands += 1
-        return np.clip(duty, 0.0, 1.0)
+        return duty.reshape(grid)
 
     def _integrate_fans(self, until_ns: int) -> None:
         if self.time_ns is not None and until_ns > self.time_ns:

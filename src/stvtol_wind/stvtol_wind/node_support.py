@@ -3,7 +3,6 @@ counters published as diagnostics. Nodes only; the cores never import this modul
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Iterable
 from typing import Any
@@ -14,10 +13,10 @@ from nav_msgs.msg import Odometry
 from numpy.typing import NDArray
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from scipy.spatial.transform import Rotation
 
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, declare
+from stvtol_wind.kernels.odometry import odometry_row
 
 #: Period of throttled warnings [s].
 WARN_THROTTLE_S = 2.0
@@ -33,29 +32,27 @@ def declare_checked(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
         raise ParameterError(f"{node.get_name()}: invalid parameter: {error}") from error
 
 
-def _valid_odometry_fields(
+def _decoded_odometry(
     message: Odometry,
-) -> tuple[list[float], list[float], list[float]] | None:
-    """(NED position [m], quaternion (x, y, z, w), body FRD velocity [m/s]) of a ground-truth
-    Odometry as floats, or ``None`` when any of them is NaN/Inf or ‖q‖ is more than 10⁻³ from
-    1 (checked on floats: numpy calls on these 3- and 4-vectors would cost more)."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """(NED position [m], NED velocity [m/s]) of a ground-truth Odometry, or ``None`` when any
+    field is NaN/Inf or ‖q‖ is more than 10⁻³ from 1: the compiled check and rotation
+    :func:`stvtol_wind.kernels.odometry.odometry_row`."""
     p = message.pose.pose.position
     q = message.pose.pose.orientation
     v = message.twist.twist.linear
-    position = [float(p.x), float(p.y), float(p.z)]
-    quaternion = [float(q.x), float(q.y), float(q.z), float(q.w)]
-    body_velocity = [float(v.x), float(v.y), float(v.z)]
-    if (not all(map(math.isfinite, position + quaternion + body_velocity))
-            or abs(math.hypot(*quaternion) - 1.0) > 1e-3):
+    fields = np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z], dtype=float)
+    position, velocity = np.empty(3), np.empty(3)
+    if not odometry_row(fields, position, velocity):
         return None
-    return position, quaternion, body_velocity
+    return position, velocity
 
 
 def odometry_position(message: Odometry) -> NDArray[np.float64] | None:
     """NED position [m] of a ground-truth Odometry, or ``None`` when the message is invalid
-    (the same check as :func:`odometry_position_velocity`; no rotation is computed)."""
-    fields = _valid_odometry_fields(message)
-    return None if fields is None else np.array(fields[0])
+    (the same check as :func:`odometry_position_velocity`)."""
+    decoded = _decoded_odometry(message)
+    return None if decoded is None else decoded[0]
 
 
 def odometry_position_velocity(
@@ -65,13 +62,9 @@ def odometry_position_velocity(
     any field is NaN/Inf or the quaternion is not a unit quaternion.
 
     twist.linear is the body (FRD) velocity (REP-105, docs/design.md §3); it is rotated into NED
-    with the orientation quaternion (body FRD → NED).
+    with the normalised orientation quaternion (body FRD → NED).
     """
-    fields = _valid_odometry_fields(message)
-    if fields is None:
-        return None
-    position, quaternion, body_velocity = fields
-    return np.array(position), Rotation.from_quat(quaternion).apply(np.array(body_velocity))
+    return _decoded_odometry(message)
 
 
 class FaultCounters:
