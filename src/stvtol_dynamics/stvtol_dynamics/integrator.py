@@ -7,30 +7,15 @@ the plant applies the tick-k command over [t_k, t_{k+1})). The stages run in the
 
 from __future__ import annotations
 
-from typing import Protocol
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stvtol_dynamics import layout as L
-from stvtol_dynamics.kernels import VehicleConstants, rk4_rows
+from stvtol_dynamics.kernels import rk4_rows
+from stvtol_dynamics.model import Model
 from stvtol_dynamics.rows import as_rows, from_rows
 
 Array = NDArray[np.float64]
-
-
-class Model(Protocol):
-    """What the integrator and the linearisation need from a plant model."""
-
-    size: int
-    kind: int  # stvtol_dynamics.kernels.THREE_DOF or SIX_DOF
-    constants: VehicleConstants
-
-    def derivative(self, state: Array, command: Array, wind: Array, lumped: Array) -> Array:
-        """ẋ = f(x, command, wind, lumped)."""
-
-    def normalize(self, state: Array) -> Array:
-        """Project the state back onto its manifold (e.g. unit quaternion)."""
 
 
 def rk4_step(

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.differentiate import jacobian
 
-from stvtol_dynamics.integrator import Model
+from stvtol_dynamics.model import Model
 
 Array = NDArray[np.float64]
 

@@ -14,8 +14,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from stvtol_dynamics import kernels as K
 from stvtol_dynamics import layout as L
+from stvtol_dynamics import model as plant_model
 from stvtol_dynamics.parameters import VehicleParameters
-from stvtol_dynamics.rows import as_rows, from_rows
 
 Array = NDArray[np.float64]
 
@@ -47,33 +47,6 @@ def longitudinal_accelerations(
     return out[..., 0][()], out[..., 1][()], out[..., 2][()]
 
 
-def model_derivative(model: LongitudinalModel | object, state: ArrayLike, command: ArrayLike,
-                     wind: ArrayLike, lumped: ArrayLike) -> Array:
-    """ẋ of a model (``kind``, ``constants``, ``size``) for state (..., n), command (..., 4),
-    wind NED (..., 3), lumped d (..., 3): :func:`stvtol_dynamics.kernels.derivative_rows`."""
-    lead, (states, commands, winds, lumpeds) = as_rows(
-        (state, model.size), (command, L.COMMAND_SIZE), (wind, 3), (lumped, L.DISTURBANCE_SIZE))
-    out = np.empty_like(states)
-    K.derivative_rows(model.kind, model.constants, states, commands, winds, lumpeds, out)
-    return from_rows(lead, out)
-
-
-def model_normalize(model: LongitudinalModel | object, state: Array) -> Array:
-    """The state projected back onto its manifold, in place when ``state`` is a C-contiguous
-    float64 array (:func:`stvtol_dynamics.kernels.normalize_rows`)."""
-    states = np.ascontiguousarray(state, dtype=np.float64)
-    K.normalize_rows(model.kind, states.reshape(-1, model.size))
-    return states
-
-
-def model_longitudinal_state(model: LongitudinalModel | object, state: ArrayLike) -> Array:
-    """(x, z, u, w, θ, q) of a model's state (..., n), shape (..., 6)."""
-    lead, (states,) = as_rows((state, model.size))
-    out = np.empty((states.shape[0], L.LON_RIGID_SIZE))
-    K.longitudinal_state_rows(model.kind, states, out)
-    return from_rows(lead, out)
-
-
 class LongitudinalModel:
     """The 3-DOF plant: ``derivative(state, command, wind_ned, lumped)`` for one run or a
     batch (the same rows kernel)."""
@@ -88,7 +61,7 @@ class LongitudinalModel:
     def derivative(self, state: ArrayLike, command: ArrayLike, wind: ArrayLike,
                    lumped: ArrayLike) -> Array:
         """ẋ for state (..., 10), command (..., 4), wind NED (..., 3), lumped d (..., 3)."""
-        return model_derivative(self, state, command, wind, lumped)
+        return plant_model.derivative(self, state, command, wind, lumped)
 
     @staticmethod
     def normalize(state: Array) -> Array:

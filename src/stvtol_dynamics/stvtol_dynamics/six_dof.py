@@ -14,11 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from stvtol_dynamics import kernels as K
 from stvtol_dynamics import layout as L
-from stvtol_dynamics.longitudinal import (
-    model_derivative,
-    model_longitudinal_state,
-    model_normalize,
-)
+from stvtol_dynamics import model as plant_model
 from stvtol_dynamics.parameters import VehicleParameters
 from stvtol_dynamics.rows import as_rows
 
@@ -48,15 +44,15 @@ class SixDofModel:
     def derivative(self, state: ArrayLike, command: ArrayLike, wind: ArrayLike,
                    lumped: ArrayLike) -> Array:
         """ẋ for state (..., 17), command (..., 4), wind NED (..., 3), lumped d (..., 3)."""
-        return model_derivative(self, state, command, wind, lumped)
+        return plant_model.derivative(self, state, command, wind, lumped)
 
     def normalize(self, state: Array) -> Array:
         """Renormalise the attitude quaternion (in place for a C-contiguous float64 state)."""
-        return model_normalize(self, state)
+        return plant_model.normalize(self, state)
 
     def longitudinal_state(self, state: ArrayLike) -> Array:
         """(x, z, u, w, θ, q) projected from the 6-DOF state (θ from the nose direction)."""
-        return model_longitudinal_state(self, state)
+        return plant_model.longitudinal_state(self, state)
 
     @staticmethod
     def actuator_state(state: Array) -> Array:

@@ -194,4 +194,4 @@ def test_batch_row_equals_single_run(params, still_air_trim):
     for _ in range(20):
         batch.step(command, wind, lumped)
         single.step(command[3], wind[3], lumped[3])
-    np.testing.assert_allclose(batch.state[3], single.state, rtol=0, atol=1e-13)
+    assert np.array_equal(batch.state[3], single.state)  # the same rows kernel: bit for bit
