@@ -104,6 +104,15 @@ class PoseEstimate:
     reset: bool
 
 
+#: Offsets in the kernel state of the filtered pose's and the twist's diagonal variances:
+#: p_vv then p_rr of the position filter (×3) and of the attitude filter (×3).
+_FILTER_VARIANCES = np.array(
+    [[kernel.POSITION_FILTER + kernel.P_VV_OFFSET] * 3 + [kernel.ATTITUDE_FILTER
+                                                        + kernel.P_VV_OFFSET] * 3,
+     [kernel.POSITION_FILTER + kernel.P_RR_OFFSET] * 3 + [kernel.ATTITUDE_FILTER
+                                                        + kernel.P_RR_OFFSET] * 3])
+
+
 class MocapPoseEstimator:
     """Validate, convert and filter one mocap pose stream (module docstring)."""
 
@@ -152,14 +161,12 @@ class MocapPoseEstimator:
         attitude_filter = row[kernel.ATTITUDE_FILTER:kernel.ATTITUDE_FILTER + 9]
         attitude = tuple(row[kernel.ATTITUDE:kernel.ATTITUDE + 4].tolist())
         rate = kernel.RATE_OFFSET
-        p_vv, p_rr = kernel.P_VV_OFFSET, kernel.P_RR_OFFSET
         # Measured pose, filtered pose, twist; the isotropic velocity covariance is invariant
         # under the NED → body rotation.
         covariances = np.zeros((3, 36))
-        covariances[:, ::7] = [
-            [constants.position_variance] * 3 + [constants.attitude_variance] * 3,
-            [position_filter[p_vv]] * 3 + [attitude_filter[p_vv]] * 3,
-            [position_filter[p_rr]] * 3 + [attitude_filter[p_rr]] * 3]
+        covariances[0, ::7] = ((constants.position_variance,) * 3
+                               + (constants.attitude_variance,) * 3)
+        covariances[1:, ::7] = row[_FILTER_VARIANCES]
         pose_covariance, filtered_pose_covariance, twist_covariance = covariances.reshape(3, 6, 6)
         return PoseEstimate(
             stamp_ns=int(self._batch.flags[0, kernel.F_STAMP]),
