@@ -22,6 +22,27 @@ DT = 0.05  # s (fs = 20 Hz)
 ROWS, STEPS = 32, 16384
 
 
+def mil8785c_reference(altitude_m, w20):
+    """MIL-F-8785C low altitude transcribed here (h in ft): σ_w = 0.1 W₂₀,
+    σ_u = σ_v = σ_w/(0.177 + 0.000823h)^0.4, L_w = h, L_u = L_v = h/(0.177 + 0.000823h)^1.2;
+    returns (σ_u, σ_v, σ_w) [m/s] and (L_u, L_v, L_w) [m] (no code shared with the model)."""
+    h = altitude_m / 0.3048
+    base = 0.177 + 0.000823 * h
+    sigma_w = 0.1 * w20
+    sigma_uv = sigma_w / base**0.4
+    length_uv = h / base**1.2 * 0.3048
+    return (sigma_uv, sigma_uv, sigma_w), (length_uv, length_uv, h * 0.3048)
+
+
+def dryden_psd_reference(omega, sigma, length, speed, second_order):
+    """One-sided Dryden PSD per rad/s (MIL-F-8785C; MIL-HDBK-1797 p. 678): first order
+    σ²(2L/πV)/(1 + (Lω/V)²); second order σ²(L/πV)(1 + 3(Lω/V)²)/(1 + (Lω/V)²)²."""
+    x2 = (length * omega / speed) ** 2
+    if second_order:
+        return sigma**2 * length / (np.pi * speed) * (1 + 3 * x2) / (1 + x2) ** 2
+    return sigma**2 * 2 * length / (np.pi * speed) / (1 + x2)
+
+
 def generate(parameters, seeds, steps, dt, altitude=ALTITUDE, airspeed=AIRSPEED):
     model = DrydenWind(parameters, seeds, altitude_m=altitude)
     out = np.empty(model.batch_shape + (steps, 3))
@@ -38,17 +59,14 @@ def dryden_series():
 
 
 def test_welch_psd_matches_the_dryden_spectra_over_a_band(dryden_series):
-    scales = low_altitude_scales(ALTITUDE, 10.0)
+    sigmas, lengths = mil8785c_reference(ALTITUDE, 10.0)
     frequency, psd_hz = scipy.signal.welch(dryden_series, fs=1.0 / DT, nperseg=4096, axis=-2)
     psd_hz = psd_hz.mean(axis=0)  # average over the 32 runs: 32 × 7 segments ≈ 220
     omega = 2.0 * np.pi * frequency
     measured = psd_hz / (2.0 * np.pi)  # one-sided per Hz → one-sided per rad/s
     theory = np.stack(
-        [
-            psd_first_order(omega, scales.sigma_u, scales.length_u, AIRSPEED),
-            psd_second_order(omega, scales.sigma_v, scales.length_v, AIRSPEED),
-            psd_second_order(omega, scales.sigma_w, scales.length_w, AIRSPEED),
-        ],
+        [dryden_psd_reference(omega, sigmas[i], lengths[i], AIRSPEED, second_order=i > 0)
+         for i in range(3)],
         axis=-1,
     )
     # Band 0.02–2 Hz (below 0.02 Hz too few segments resolve the u corner; above 2 Hz the
@@ -66,21 +84,29 @@ def test_welch_psd_matches_the_dryden_spectra_over_a_band(dryden_series):
 
 
 def test_stationary_variances_match_mil8785c_intensities(dryden_series):
-    scales = low_altitude_scales(ALTITUDE, 10.0)
+    sigmas, _ = mil8785c_reference(ALTITUDE, 10.0)
     variance = dryden_series.var(axis=(0, 1))
     # effective samples ≈ 32·819 s/(2T): ≥ 2200 for u → std of variance ≈ 3 %; tol 12 %
-    np.testing.assert_allclose(variance, scales.sigmas**2, rtol=0.12)
+    np.testing.assert_allclose(variance, np.square(sigmas), rtol=0.12)
+
+
+def test_scales_kernel_matches_the_reference_transcription():
+    for altitude in (3.5, 20.0, 150.0, 290.0):  # 10 ft < h < 1000 ft: no clamp
+        sigmas, lengths = mil8785c_reference(altitude, 7.0)
+        scales = low_altitude_scales(altitude, 7.0)
+        np.testing.assert_allclose(scales.sigmas, sigmas, rtol=1e-14)
+        np.testing.assert_allclose(scales.lengths, lengths, rtol=1e-14)
 
 
 def test_first_order_option_has_exponential_autocorrelation():
     steps, dt = 4000, 0.05
     series = generate(DrydenWindParameters(wind_speed_20ft=10.0, shaping=FIRST_ORDER),
                       np.arange(64), steps, dt)
-    scales = low_altitude_scales(ALTITUDE, 10.0)
-    T_w = scales.length_w / AIRSPEED  # 1 s
+    (_, _, sigma_w), (_, _, length_w) = mil8785c_reference(ALTITUDE, 10.0)
+    T_w = length_w / AIRSPEED  # 1 s
     w = series[..., 2]
     variance = np.mean(w * w)
-    assert variance == pytest.approx(scales.sigma_w**2, rel=0.08)  # std ≈ 1.8 %
+    assert variance == pytest.approx(sigma_w**2, rel=0.08)  # std ≈ 1.8 %
     for lag_over_T in (0.5, 1.0, 2.0):
         lag = round(lag_over_T * T_w / dt)
         rho = np.mean(w[:, lag:] * w[:, :-lag]) / variance

@@ -1,6 +1,6 @@
 """The per-tick shortcuts of the wind cores and nodes equal the plain computation: cached fan
-centres and exp(−Δt/τ), skipped broadcasts, the float odometry check (no rotation where the
-node needs the position only)."""
+centres, skipped broadcasts, one point through the same rows kernel as a batch, the compiled
+odometry check and rotation (against scipy's Rotation)."""
 
 import math
 
@@ -33,11 +33,8 @@ def test_wind_with_full_grid_speeds_equals_broadcast_speeds():
                                  rng.uniform(-1.6, -0.4, 6)])
     batch = flow.wind_at(positions, np.broadcast_to(speeds, (6, 12, 12)).copy())
     np.testing.assert_array_equal(flow.wind_at(positions, speeds), batch)  # broadcast inside
-    for row in range(6):
-        # One point takes the float path; its width ratio is squared by pow(), the batch's
-        # by x·x: equal to the last bit or within it.
-        np.testing.assert_allclose(flow.wind_at(positions[row], speeds), batch[row],
-                                   rtol=1e-15, atol=0.0)
+    for row in range(6):  # one point goes through the same rows kernel: bit for bit
+        np.testing.assert_array_equal(flow.wind_at(positions[row], speeds), batch[row])
     behind = flow.wind_at(np.array([2.0, 0.0, -1.0]), speeds)  # behind the wall: calm
     np.testing.assert_array_equal(behind, flow.wind_at(np.array([[2.0, 0.0, -1.0]]), speeds)[0])
     assert np.all(behind == 0.0)
