@@ -48,7 +48,9 @@ def derivative(model: Model, state: ArrayLike, command: ArrayLike, wind: ArrayLi
 def normalize(model: Model, state: Array) -> Array:
     """The state projected back onto its manifold, in place when ``state`` is a C-contiguous
     float64 array (:func:`stvtol_dynamics.kernels.normalize_rows`)."""
-    states = np.require(state, dtype=np.float64, requirements="CAW")
+    states = np.asarray(state, dtype=np.float64)
+    if not states.flags.carray:
+        states = states.copy()
     K.normalize_rows(model.kind, states.reshape(-1, model.size))
     return states
 
