@@ -103,8 +103,8 @@ def duty_rows(
     duty: NDArray[np.float64],
 ) -> bool:
     """duty[b, i] = clip(U_target[i]·(1 + ε[b, i])/U_max, 0, 1) for (n,) targets [m/s] and
-    (B, n) ε (pass zeros, not one, without turbulence: the product is then skipped); True
-    when any unclipped duty exceeded 1."""
+    (B, n) ε (zeros without turbulence: U·(1 + 0) = U exactly); True when any unclipped
+    duty exceeded 1."""
     saturated = False
     for b in range(duty.shape[0]):
         for i in range(duty.shape[1]):
