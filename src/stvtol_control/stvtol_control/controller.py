@@ -24,20 +24,28 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stvtol_control.actuator_model import ActuatorModel
-from stvtol_control.allocation import ActuatorLimits, allocate
+from stvtol_control.allocation import ActuatorLimits
 from stvtol_control.esmc import ESMC, EsmcGains
+from stvtol_control.kernels.controller import ESMC as ESMC_LAW
+from stvtol_control.kernels.controller import PID as PID_LAW
+from stvtol_control.kernels.controller import (
+    ControllerConstants,
+    controller_finish_rows,
+    controller_law_rows,
+)
 from stvtol_control.lateral import (
     LateralGains,
     LateralPID,
     LateralPositionGains,
     LateralPositionLoop,
+    check_quaternions,
     hover_lateral_input_gains,
-    roll_yaw_errors,
 )
 from stvtol_control.model import ChannelModel, full_state
 from stvtol_control.pid import PIDCascade, PidGains
 from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
 from stvtol_control.reference import SecondOrderPrefilter
+from stvtol_control.rows import as_column, as_rows, own_state
 
 Array = NDArray[np.float64]
 
@@ -112,6 +120,8 @@ class ControllerOutput:
     lateral_reference: Array | None = None
     #: (..., 2) bool: δ_roll, Δσ_yaw were cut by the allocation (longitudinal priority).
     lateral_limited: Array | None = None
+    #: (...) the outer loop's θ_d [rad] before the pitch prefilter.
+    pitch_command: Array | None = None
 
 
 class FlightController:
@@ -214,60 +224,89 @@ class FlightController:
             self._hover_gain_cache = np.array([b[0, 0], b[1, 1]])
         return self._hover_gain_cache
 
-    def step(self, inputs: ControllerInputs, integrate: bool = True) -> ControllerOutput:
-        """One tick; ``integrate=False`` freezes the integrators (stale inputs)."""
+    @property
+    def _constants(self) -> ControllerConstants:
+        if not hasattr(self, "_constants_cache"):
+            hover = self._hover_gain()
+            self._constants_cache = ControllerConstants(
+                float(self.config.dt), float(hover[0]), float(hover[1]),
+                int(self.lateral_position.gains.enabled))
+        return self._constants_cache
+
+    def step(self, inputs: ControllerInputs, integrate: bool = True,
+             pitch_command: ArrayLike | None = None) -> ControllerOutput:
+        """One tick; ``integrate=False`` freezes the integrators (stale inputs);
+        ``pitch_command`` [rad], when given, is what the pitch prefilter receives instead of the
+        outer loop's θ_d (loop breaking, :mod:`stvtol_control.envelope_loop`). The arithmetic
+        is :func:`stvtol_control.kernels.controller.controller_law_rows` and
+        :func:`~stvtol_control.kernels.controller.controller_finish_rows`; between them the
+        ESMC's B and the attitude are checked (errors raised here)."""
         cfg = self.config
-        dt = cfg.dt
-        position = np.asarray(inputs.position, float)
-        velocity = np.asarray(inputs.velocity, float)
-        setpoint = np.asarray(inputs.setpoint, float)
-        pos_r, vel_r, acc_r = self.position_filter.step(setpoint)
-        theta_d, _ = self.position_loop.step(position[..., 0], velocity[..., 0], pos_r[..., 0],
-                                             vel_r[..., 0], dt, integrate)
-        theta_r, q_r, qdot_r = self.pitch_filter.step(theta_d)
-        x1_ref = np.stack([theta_r, pos_r[..., 1]], axis=-1)
-        x2_ref = np.stack([q_r, vel_r[..., 1]], axis=-1)
-        x2_ref_rate = np.stack([qdot_r, acc_r[..., 1]], axis=-1)
-        measured_x1 = np.stack([np.asarray(inputs.pitch, float), position[..., 1]], axis=-1)
-        measured_x2 = np.stack([np.asarray(inputs.pitch_rate, float), velocity[..., 1]], axis=-1)
-        horizontal = np.stack([position[..., 0], velocity[..., 0]], axis=-1)
-        lam = np.asarray(cfg.esmc.lam, float)
-        if self.law == "esmc":
-            if inputs.estimate is None or inputs.disturbance is None:
-                raise ValueError("ESMC needs the observer estimate and disturbance")
-            u_lon, sliding = self.esmc.control(inputs.estimate, inputs.disturbance, x1_ref,
-                                               x2_ref, x2_ref_rate, self.previous_input,
-                                               horizontal, self.actuators.state)
-        else:
-            gain = self._pid_input_gain(inputs)
-            u_lon = self.pid.control(measured_x1, measured_x2, x1_ref, x2_ref, gain, dt,
-                                     integrate)
-            sliding = lam * (measured_x1 - x1_ref) + (measured_x2 - x2_ref)
-        lateral = lateral_reference = None
-        if inputs.quaternion is not None and inputs.body_rates is not None:
-            angles = roll_yaw_errors(inputs.quaternion)
-            rates = np.asarray(inputs.body_rates, float)[..., [0, 2]]
-            y_d = np.zeros(angles.shape[:-1])
-            yaw_r = np.zeros(angles.shape[:-1])
-            if inputs.lateral_position is not None:
-                lateral_position = np.asarray(inputs.lateral_position, float)
-                if inputs.lateral_setpoint is not None:
-                    y_d = np.broadcast_to(np.asarray(inputs.lateral_setpoint, float), y_d.shape)
-                yaw_d = self.lateral_position.step(lateral_position[..., 0],
-                                                   lateral_position[..., 1], y_d, dt, integrate)
-                yaw_r, yaw_rate_r, _ = self.yaw_filter.step(yaw_d)
-                rates = rates.copy()
-                rates[..., 1] = rates[..., 1] - yaw_rate_r  # r − ψ̇_r
-            errors = angles - np.stack([np.zeros_like(yaw_r), yaw_r], axis=-1)
-            lateral = self.lateral.control(errors, rates, dt, integrate)
-            lateral_reference = np.stack([y_d, np.zeros_like(yaw_r), yaw_r], axis=-1)
-        allocation = allocate(u_lon, lateral, cfg.limits)
-        if self.law == "pid":
-            self.pid.note_saturation(u_lon, allocation.longitudinal)
-        self.previous_input = allocation.longitudinal
-        self.actuators.step(allocation.longitudinal)
-        self.last_command = allocation.command
-        reference = np.stack([pos_r[..., 0], pos_r[..., 1], vel_r[..., 0], vel_r[..., 1],
-                              theta_r, q_r], axis=-1)
-        return ControllerOutput(allocation.command, reference, sliding, allocation.saturated,
-                                u_lon, lateral_reference, allocation.lateral_limited)
+        shape = self.batch_shape
+        esmc = self.law == "esmc"
+        if esmc and (inputs.estimate is None or inputs.disturbance is None):
+            raise ValueError("ESMC needs the observer estimate and disturbance")
+        law = ESMC_LAW if esmc else PID_LAW
+        flag = int(integrate)
+        k = self._constants
+        position_filter, pitch_filter = self.position_filter, self.pitch_filter
+        position_filter.state = own_state(position_filter.state, shape + (2, 2))
+        pitch_filter.state = own_state(pitch_filter.state, shape + (2,))
+        self.position_loop.integral = own_state(self.position_loop.integral, shape)
+        pid = self.pid
+        pid.integral = own_state(pid.integral, shape + (2,))
+        u_lon = np.empty(shape + (2,))
+        sliding = np.empty(shape + (2,))
+        reference = np.empty(shape + (6,))
+        check = np.empty(shape + (2,))
+        theta_d = as_column(0.0 if pitch_command is None else pitch_command, shape)
+        controller_law_rows(
+            self.model.constants, self.esmc.constants, pid.constants,
+            self.position_loop.constants, k, law, flag, as_rows(inputs.setpoint, shape, 2),
+            as_rows(inputs.position, shape, 2), as_rows(inputs.velocity, shape, 2),
+            as_column(inputs.pitch, shape), as_column(inputs.pitch_rate, shape),
+            as_rows(inputs.estimate if esmc else 0.0, shape, 4),
+            as_rows(inputs.disturbance if esmc else 0.0, shape, 2),
+            position_filter._phi_rows, position_filter._gamma_rows, position_filter._omega_rows,
+            position_filter.state.reshape(-1, 2), pitch_filter._phi_rows,
+            pitch_filter._gamma_rows, pitch_filter._omega_rows, pitch_filter.state.reshape(-1, 2),
+            self.position_loop.integral.reshape(-1), pid.integral.reshape(-1, 2),
+            pid._last_saturated.reshape(-1, 2), pid._last_direction.reshape(-1, 2),
+            as_rows(self.previous_input, shape, 2), self.actuators.state.reshape(-1, 2),
+            int(pitch_command is not None), theta_d.reshape(-1), u_lon.reshape(-1, 2),
+            sliding.reshape(-1, 2), reference.reshape(-1, 6), check.reshape(-1, 2))
+        if esmc:
+            self.esmc.check(check)
+        has_lateral = inputs.quaternion is not None and inputs.body_rates is not None
+        has_position = has_lateral and inputs.lateral_position is not None
+        quaternion = as_rows(inputs.quaternion if has_lateral else 1.0, shape, 4)
+        if has_lateral:
+            check_quaternions(quaternion)
+        yaw_filter = self.yaw_filter
+        yaw_filter.state = own_state(yaw_filter.state, shape + (2,))
+        self.lateral.integral = own_state(self.lateral.integral, shape + (2,))
+        loop = self.lateral_position.loop
+        loop.integral = own_state(loop.integral, shape)
+        command = np.empty(shape + (4,))
+        longitudinal = np.empty(shape + (2,))
+        flags = np.empty(shape + (4,))
+        lateral_reference = np.zeros(shape + (3,))
+        controller_finish_rows(
+            self.lateral.constants, loop.constants, cfg.limits.constants,
+            self.actuators.constants, k, law, flag, int(has_lateral), int(has_position),
+            quaternion, as_rows(inputs.body_rates if has_lateral else 0.0, shape, 3),
+            as_rows(inputs.lateral_position if has_position else 0.0, shape, 2),
+            as_column(inputs.lateral_setpoint if inputs.lateral_setpoint is not None else 0.0,
+                      shape),
+            yaw_filter._phi_rows, yaw_filter._gamma_rows, yaw_filter._omega_rows,
+            yaw_filter.state.reshape(-1, 2), self.lateral.integral.reshape(-1, 2),
+            loop.integral.reshape(-1), pid._last_saturated.reshape(-1, 2),
+            pid._last_direction.reshape(-1, 2), u_lon.reshape(-1, 2),
+            self.actuators.state.reshape(-1, 2), command.reshape(-1, 4),
+            longitudinal.reshape(-1, 2), flags.reshape(-1, 4), lateral_reference.reshape(-1, 3))
+        self.previous_input = longitudinal
+        self.last_command = command
+        cut = flags != 0.0
+        return ControllerOutput(command.copy(), reference, sliding, cut[..., :2], u_lon,
+                                lateral_reference if has_lateral else None,
+                                cut[..., 2:], theta_d.reshape(shape))

@@ -97,29 +97,6 @@ class LoopSettings:
                               actuator_model=self.observer_actuator_model)
 
 
-class _BrokenOuterLoop:
-    """Stands in for the controller's horizontal loop: records its θ_d in the owner's
-    ``output[:, 2]`` and, when the owner's loop is open, hands ``break_value[:, 2]`` to the
-    pitch prefilter instead."""
-
-    def __init__(self, loop: Any, owner: GraphLoop) -> None:
-        self.loop = loop
-        self.owner = owner
-
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("__") or name in ("loop", "owner"):
-            raise AttributeError(name)
-        return getattr(self.loop, name)
-
-    def step(self, *args: Any, **kwargs: Any) -> tuple[Array, Array]:
-        theta_d, saturated = self.loop.step(*args, **kwargs)
-        owner = self.owner
-        owner.output[:, 2] = theta_d
-        if owner.closed:
-            return theta_d, saturated
-        return owner.break_value[:, 2].copy(), saturated
-
-
 class GraphLoop:
     """B rows of the noise-free lockstep loop, each at its own trim and steady wind."""
 
@@ -180,7 +157,6 @@ class GraphLoop:
         # -- the break points ------------------------------------------------------------------
         self.break_value = np.column_stack([longitudinal_of(commands), start[:, L.LON_PITCH]])
         self.output = self.break_value.copy()
-        self.controller.position_loop = _BrokenOuterLoop(self.controller.position_loop, self)
 
     def _odometry(self, truth: Any) -> tuple[Array, Array, Array, Array] | None:
         """Emulator capture of this tick → bridge; the newest odometry (position NED [m],
@@ -222,7 +198,9 @@ class GraphLoop:
             else gyro_q,
             estimate=x_hat if esmc else None,
             disturbance=d_hat if esmc else None)
-        output = self.controller.step(inputs)
+        output = self.controller.step(
+            inputs, pitch_command=None if self.closed else self.break_value[:, 2].copy())
+        self.output[:, 2] = output.pitch_command
         self.published = output.command.copy()
         applied = self.published.copy()
         self.output[:, 0:2] = longitudinal_of(self.published)

@@ -133,6 +133,12 @@ class ESMC:
         esmc_rows(self.model.constants, self.constants, as_rows(x, shape, 4),
                   *(as_rows(a, shape, 2) for a in arrays),
                   u.reshape(-1, 2), s.reshape(-1, 2), check.reshape(-1, 2))
+        self.check(check)
+        return u, s
+
+    def check(self, check: Array) -> None:
+        """Raise :class:`SingularInputMatrixError` for the first row whose (det B, cond B) in
+        ``check`` (..., 2) (the kernel's output) is not invertible enough."""
         g = self.gains
         bad = _bad_rows(check[..., 0], check[..., 1], g.min_det, g.max_condition)
         if np.any(bad):
@@ -140,4 +146,3 @@ class ESMC:
             det = np.atleast_1d(check[..., 0])[index]
             cond = np.atleast_1d(check[..., 1])[index]
             _raise_singular(index, float(det), float(cond), g.min_det, g.max_condition)
-        return u, s

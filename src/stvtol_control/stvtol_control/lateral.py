@@ -30,7 +30,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from stvtol_common.frames import pitch_to_quaternion, quaternion_to_pitch
+from stvtol_common.frames import pitch_to_quaternion
+from stvtol_control.kernels.attitude import roll_yaw_rows
 from stvtol_control.kernels.lateral import LateralConstants, lateral_rows
 from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
 from stvtol_control.rows import as_rows, own_state
@@ -42,13 +43,22 @@ from stvtol_dynamics.trim import HoverTrim
 Array = NDArray[np.float64]
 
 
+def check_quaternions(quaternions: Array) -> None:
+    """Raise ValueError (as ``quaternion_to_pitch`` does) for a zero or NaN quaternion in the
+    rows of ``quaternions`` (..., 4)."""
+    if not np.all(np.max(np.abs(quaternions), axis=-1) > 0.0):
+        raise ValueError(f"quaternion {np.asarray(quaternions).tolist()} has zero or NaN norm")
+
+
 def roll_yaw_errors(quaternion_xyzw: ArrayLike) -> Array:
-    """(φ, ψ) [rad], shape (..., 2): body-x and body-z parts of R_y(θ)ᵀ R."""
+    """(φ, ψ) [rad], shape (..., 2): body-x and body-z parts of R_y(θ)ᵀ R
+    (:func:`stvtol_control.kernels.attitude.roll_yaw_rows`)."""
     q = np.asarray(quaternion_xyzw, dtype=float)
-    flat = q.reshape(-1, 4)
-    pitch_only = Rotation.from_quat(pitch_to_quaternion(quaternion_to_pitch(flat)))
-    residual = (pitch_only.inv() * Rotation.from_quat(flat)).as_rotvec()
-    return residual[:, [0, 2]].reshape(q.shape[:-1] + (2,))
+    rows = as_rows(q, q.shape[:-1], 4)
+    check_quaternions(rows)
+    out = np.empty(q.shape[:-1] + (2,))
+    roll_yaw_rows(rows, out.reshape(-1, 2))
+    return out
 
 
 @dataclass(frozen=True)

@@ -127,19 +127,19 @@ class Observer:
         self._f: Array = np.zeros(self.batch_shape + (2,))
         self._j1: Array = np.zeros(self.batch_shape + (2, 2))
         self._j2: Array = np.zeros(self.batch_shape + (2, 2))
-        self._started: Array = np.zeros(self.batch_shape)
+        self._started = np.zeros(self.batch_shape, dtype=np.int64)
         self.last_error: Array = np.zeros(self.batch_shape + (2,))
         self.wait_for_measurement()
 
     @property
     def started(self) -> NDArray[np.bool_]:
         """Which rows have started from a measurement (module docstring)."""
-        return self._started != 0.0
+        return self._started != 0
 
     @started.setter
     def started(self, value: ArrayLike) -> None:
         self._started = np.array(np.broadcast_to(np.asarray(value, dtype=bool),
-                                                 self.batch_shape), dtype=np.float64)
+                                                 self.batch_shape), dtype=np.int64)
 
     # -- design ----------------------------------------------------------------------------
     def design_gains(self, omega: float) -> Array:

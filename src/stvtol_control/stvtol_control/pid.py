@@ -70,13 +70,13 @@ class PIDCascade:
                                       float(self.trim_input[0]), float(self.trim_input[1]))
         self.batch_shape = tuple(batch_shape)
         self.integral: Array = np.zeros(self.batch_shape + (2,))
-        self._last_saturated: Array = np.zeros(self.batch_shape + (2,))
+        self._last_saturated = np.zeros(self.batch_shape + (2,), dtype=np.int64)
         self._last_direction: Array = np.zeros(self.batch_shape + (2,))
 
     def reset(self, integral: ArrayLike = 0.0) -> None:
         """Set ∫e per channel."""
         self.integral = np.broadcast_to(np.asarray(integral, float), self.integral.shape).copy()
-        self._last_saturated = np.zeros(self.integral.shape)
+        self._last_saturated = np.zeros(self.integral.shape, dtype=np.int64)
 
     def control(self, y: ArrayLike, rate: ArrayLike, ref: ArrayLike, ref_rate: ArrayLike,
                 input_gain: ArrayLike, dt: float, integrate: bool = True) -> Array:

@@ -9,6 +9,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
+#: Per-row flags (0/1) the kernels keep: int64, so they are not continuous states.
+IntArray = NDArray[np.int64]
 
 
 def as_rows(value: ArrayLike, shape: tuple[int, ...], width: int) -> Array:

@@ -181,9 +181,11 @@ def test_state_slots_round_trip_and_closing_the_cuts_is_the_closed_tick(params):
     slots = state_io.discover(loop, loop.batch)
     names = {s.name for s in slots}
     for expected in ("plant.state", "observer.z", "controller.pid.integral",
-                     "controller.position_loop.loop.integral", "bridge.position",
-                     "emulator._pending[0].position", "bridge.attitude"):
+                     "controller.position_loop.integral", "bridge.state",
+                     "emulator._pending[0].position"):
         assert expected in names
+    # Flags (started, saturated) are int64, restored by the deep copy, not states.
+    assert "observer._started" not in names and "controller.pid._last_saturated" not in names
     assert "controller.trim_input" not in names  # (2,) constant, not per row
     x = state_io.read(loop, slots)
     rng = np.random.default_rng(3)

@@ -8,8 +8,10 @@ batch row equals the same run alone bit for bit.
 - :mod:`.model`: a(x, u), the observers' split, J₁/J₂ and B by central differences on
   ``stvtol_dynamics.kernels.nominal_accelerations``;
 - :mod:`.observers`: LESO, LESOF, SCFO updates; :mod:`.esmc`: the ESMC;
-- :mod:`.pid`, :mod:`.position_loop`, :mod:`.lateral`, :mod:`.allocation`,
-  :mod:`.actuators`, :mod:`.prefilter`: the rest of the controller.
+- :mod:`.pid`, :mod:`.position_loop`, :mod:`.lateral`, :mod:`.attitude`, :mod:`.allocation`,
+  :mod:`.actuators`, :mod:`.prefilter`: the parts of the controller;
+- :mod:`.controller`: one controller tick composed of them (two kernels, the Python layer
+  checks B and the attitude in between).
 """
 
 from __future__ import annotations
@@ -21,10 +23,16 @@ def warm() -> None:
     the nodes and the batch loop use."""
     import numpy as np
 
+    from stvtol_control.actuator_model import ActuatorModel
     from stvtol_control.allocation import allocate
     from stvtol_control.controller import ControllerConfig, ControllerInputs, FlightController
+    from stvtol_control.esmc import ESMC
+    from stvtol_control.lateral import LateralPID, roll_yaw_errors
     from stvtol_control.model import ChannelModel, full_state
     from stvtol_control.observers import ObserverConfig, make_observer
+    from stvtol_control.pid import PIDCascade
+    from stvtol_control.position_loop import HorizontalPositionLoop
+    from stvtol_control.reference import SecondOrderPrefilter
     from stvtol_dynamics.parameters import load_vehicle_parameters
 
     model = ChannelModel(load_vehicle_parameters())
@@ -35,7 +43,19 @@ def warm() -> None:
     model.accelerations_and_input_matrix(state, model.reference_input)
     model.input_matrix(state, model.reference_input)
     model.interior_input(model.reference_input)
-    allocate(model.reference_input, None, ControllerConfig().limits)
+    config = ControllerConfig()
+    allocate(model.reference_input, None, config.limits)
+    x_hat = np.r_[model.hover_x1, 0.0, 0.0]
+    ESMC(model, config.esmc).control(x_hat, np.zeros(2), x_hat[:2], x_hat[2:], np.zeros(2),
+                                     model.reference_input)
+    pid = PIDCascade(config.pid_gains, model.reference_input)
+    pid.control(model.hover_x1, np.zeros(2), model.hover_x1, np.zeros(2), np.ones(2), 0.005)
+    pid.note_saturation(model.reference_input, model.reference_input)
+    HorizontalPositionLoop(config.position, model.trim.pitch).step(0.0, 0.0, 0.0, 0.0, 0.005)
+    LateralPID(config.lateral, (1.0, 1.0)).control(np.zeros(2), np.zeros(2), 0.005)
+    SecondOrderPrefilter(np.full(2, 4.0), 0.005, np.zeros(2)).step(np.ones(2))
+    ActuatorModel(0.02, 0.03, 5.0, 0.005, model.reference_input).step(model.reference_input)
+    roll_yaw_errors([0.0, np.sin(0.76), 0.0, np.cos(0.76)])
     for batch in ((), (2,)):
         y = np.broadcast_to(model.hover_x1, batch + (2,))
         u = np.broadcast_to(model.reference_input, batch + (2,))

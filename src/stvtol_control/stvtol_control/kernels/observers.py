@@ -34,7 +34,7 @@ from stvtol_control.kernels.model import (
     f_and_jacobians_row,
     split_row,
 )
-from stvtol_control.rows import Array
+from stvtol_control.rows import Array, IntArray
 
 #: Observer kinds as the kernels number them.
 LESO, LESOF, SCFO = 0, 1, 2
@@ -90,11 +90,11 @@ def refresh_rows(m: ChannelConstants, uses_jacobians: int, z: Array, horizontal:
 @kernel
 def observer_row(m: ChannelConstants, o: ObserverConstants, gains: Array, dt: float, y: Array,
                  command: Array, rates: Array, z: Array, horizontal: Array, f: Array, j1: Array,
-                 j2: Array, started: Array, actuators: Array, lag: Array,
+                 j2: Array, started: IntArray, actuators: Array, lag: Array,
                  last_error: Array) -> None:
     """One update of one row (module docstring), in place. ``gains`` (2, 4) per channel
     (β₁..β₄, zero-padded), ``y`` (θ [rad], z [m]) NaN = no measurement, ``command`` (δ [rad],
-    σ_T), ``rates`` (q [rad/s], w [m/s]) for the start, ``started`` (1,) 1/0."""
+    σ_T), ``rates`` (q [rad/s], w [m/s]) for the start, ``started`` (1,) int 1/0."""
     order = o.order
     uses_jacobians = o.kind == SCFO and o.use_jacobians != 0
     if o.actuator_model != 0:
@@ -142,7 +142,7 @@ def observer_row(m: ChannelConstants, o: ObserverConstants, gains: Array, dt: fl
                 g = gains[c, i] * e
             z[2 * i + c] = predicted[2 * i + c] + dt * g
     last_error[0], last_error[1] = e0, e1
-    if started[0] == 0.0 and measured:
+    if started[0] == 0 and measured:
         q0 = rates[0] if math.isfinite(rates[0]) else 0.0
         w0 = rates[1] if math.isfinite(rates[1]) else 0.0
         _, _, hold_q, hold_w = split_row(m, horizontal[1], w0, y[0], q0, command[0], command[1])
@@ -151,7 +151,7 @@ def observer_row(m: ChannelConstants, o: ObserverConstants, gains: Array, dt: fl
         z[0], z[1], z[2], z[3], z[4], z[5] = y[0], y[1], q0, w0, -hold_q, -hold_w
         last_error[0], last_error[1] = 0.0, 0.0
         actuators[0], actuators[1] = command[0], command[1]
-        started[0] = 1.0
+        started[0] = 1
     refresh_row(m, 1 if uses_jacobians else 0, z, horizontal, f, j1, j2)
     if o.actuator_model != 0:
         a_q, a_w = channel_accelerations(m, horizontal[1], z[3], z[0], z[2], actuators[0],
@@ -164,7 +164,7 @@ def observer_row(m: ChannelConstants, o: ObserverConstants, gains: Array, dt: fl
 @kernel
 def observer_rows(m: ChannelConstants, o: ObserverConstants, gains: Array, dt: float, y: Array,
                   command: Array, rates: Array, z: Array, horizontal: Array, f: Array, j1: Array,
-                  j2: Array, started: Array, actuators: Array, lag: Array,
+                  j2: Array, started: IntArray, actuators: Array, lag: Array,
                   last_error: Array) -> None:
     """:func:`observer_row` for each row of (B, ·) arrays (``started`` (B, 1))."""
     for b in range(z.shape[0]):

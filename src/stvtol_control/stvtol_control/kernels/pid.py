@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 from stvtol_common.compiled import kernel
 from stvtol_control.kernels.scalar import sign
-from stvtol_control.rows import Array
+from stvtol_control.rows import Array, IntArray
 
 
 class PidConstants(NamedTuple):
@@ -31,7 +31,7 @@ class PidConstants(NamedTuple):
 
 @kernel
 def pid_row(c: PidConstants, y: Array, rate: Array, ref: Array, ref_rate: Array, gain: Array,
-            dt: float, integrate: int, integral: Array, last_saturated: Array,
+            dt: float, integrate: int, integral: Array, last_saturated: IntArray,
             last_direction: Array, out: Array) -> None:
     """One row: ``out`` = u = (δ, σ_T) before saturation; updates ``integral`` (∫e [rad·s,
     m·s]) when ``integrate`` ≠ 0. ``gain`` = (B₀₀, B₁₁) at (x, u_p); ``last_saturated`` (1/0)
@@ -43,7 +43,7 @@ def pid_row(c: PidConstants, y: Array, rate: Array, ref: Array, ref_rate: Array,
     for k in range(2):
         error = ref[k] - y[k]
         if integrate != 0:
-            pushing = last_saturated[k] != 0.0 and sign(error * gain[k]) == last_direction[k]
+            pushing = last_saturated[k] != 0 and sign(error * gain[k]) == last_direction[k]
             integral[k] = integral[k] + (0.0 if pushing else error * dt)
         demand = kp[k] * error + ki[k] * integral[k] + kd[k] * (ref_rate[k] - rate[k])
         out[k] = trim[k] + demand / gain[k]
@@ -51,7 +51,7 @@ def pid_row(c: PidConstants, y: Array, rate: Array, ref: Array, ref_rate: Array,
 
 @kernel
 def pid_rows(c: PidConstants, y: Array, rate: Array, ref: Array, ref_rate: Array, gain: Array,
-             dt: float, integrate: int, integral: Array, last_saturated: Array,
+             dt: float, integrate: int, integral: Array, last_saturated: IntArray,
              last_direction: Array, out: Array) -> None:
     """:func:`pid_row` for each row of (B, 2) arrays."""
     for b in range(y.shape[0]):
@@ -60,11 +60,11 @@ def pid_rows(c: PidConstants, y: Array, rate: Array, ref: Array, ref_rate: Array
 
 
 @kernel
-def note_saturation_rows(unsaturated: Array, saturated: Array, last_saturated: Array,
+def note_saturation_rows(unsaturated: Array, saturated: Array, last_saturated: IntArray,
                          last_direction: Array) -> None:
     """What the allocation did to the PID's last output (B, 2): cut (1/0) and the sign of
     unsaturated − saturated (anti-windup)."""
     for b in range(unsaturated.shape[0]):
         for k in range(2):
-            last_saturated[b, k] = 1.0 if unsaturated[b, k] != saturated[b, k] else 0.0
+            last_saturated[b, k] = 1 if unsaturated[b, k] != saturated[b, k] else 0
             last_direction[b, k] = sign(unsaturated[b, k] - saturated[b, k])
