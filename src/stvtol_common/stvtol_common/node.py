@@ -47,6 +47,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 
+from stvtol_common.compiled import warm
 from stvtol_common.entry import RunFinished
 from stvtol_common.wire import (
     DECODED_TYPES,
@@ -70,7 +71,13 @@ class StvtolNode(Node):
     """``rclpy.node.Node`` without the default per-endpoint QoS event handlers; a callback's
     :class:`RunFinished` ends up in :attr:`run_finished` (the first one wins)."""
 
+    #: The compiled-kernel modules the node's callbacks call (``stvtol_common.compiled``):
+    #: loaded from their cache when the node is built, so no tick pays the ~0.1 s per kernel
+    #: of a first call.
+    kernel_modules: tuple[str, ...] = ()
+
     def __init__(self, *args: Any, **kwargs: Any) -> None:
+        warm(self.kernel_modules)
         #: Received samples dropped because their payload did not decode, per topic.
         self.undecodable_messages: dict[str, int] = {}
         #: Done, with the RunFinished, once a callback has ended the run (the first one wins):

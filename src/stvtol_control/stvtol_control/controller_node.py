@@ -136,6 +136,8 @@ PARAMETERS = (
 class ControllerNode(StvtolNode):
     """See the module docstring."""
 
+    kernel_modules = ("stvtol_control.kernels",)
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("controller", **kwargs)
         self.config = declare(self, PARAMETERS)

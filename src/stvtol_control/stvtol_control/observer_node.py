@@ -82,6 +82,8 @@ PARAMETERS = (
 class ObserverNode(StvtolNode):
     """See the module docstring."""
 
+    kernel_modules = ("stvtol_control.kernels",)
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("observer", **kwargs)
         self.config = declare(self, PARAMETERS)

@@ -158,6 +158,8 @@ def _parse_subscriber_requirements(entries: Sequence[str]) -> dict[str, int]:
 class PlantNode(StvtolNode):
     """The simulated vehicle; see the module docstring for the protocol."""
 
+    kernel_modules = ("stvtol_dynamics.kernels",)
+
     def __init__(self, **kwargs: object) -> None:
         super().__init__("plant", **kwargs)
         self.config = declare(self, PARAMETERS)

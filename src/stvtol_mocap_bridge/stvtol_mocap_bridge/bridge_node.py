@@ -131,6 +131,8 @@ def _check_cross_rules(values: Mapping[str, Any]) -> str | None:
 class MocapBridgeNode(StvtolNode):
     """Mocap pose bridge (module docstring). ``kwargs`` go to ``rclpy.node.Node``."""
 
+    kernel_modules = ("stvtol_mocap_bridge.kernels",)
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         self._values = declare(self, BRIDGE_PARAMS)

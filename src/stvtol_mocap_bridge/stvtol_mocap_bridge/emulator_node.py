@@ -75,6 +75,8 @@ EMULATOR_PARAMS: tuple[ParamSpec, ...] = (
 class MocapEmulatorNode(StvtolNode):
     """Mocap emulator (module docstring). ``kwargs`` go to ``rclpy.node.Node``."""
 
+    kernel_modules = ("stvtol_mocap_bridge.kernels",)
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         values = declare(self, EMULATOR_PARAMS)

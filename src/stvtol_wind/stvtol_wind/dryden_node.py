@@ -106,6 +106,8 @@ def _lumped_parameters(values: Mapping[str, Any]) -> LumpedDrydenParameters:
 class DrydenNode(StvtolNode):
     """The ``dryden`` node (see the module docstring); ``**kwargs`` go to ``Node``."""
 
+    kernel_modules = ("stvtol_wind.kernels",)
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("dryden", **kwargs)
         self._values = declare_checked(self, SPECS)

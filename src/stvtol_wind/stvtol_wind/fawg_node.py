@@ -96,6 +96,8 @@ FAULTS = ("invalid_state", "duplicate_tick", "out_of_order_tick", "missing_state
 class FawgNode(StvtolNode):
     """The ``fawg`` node (see the module docstring); ``**kwargs`` go to ``Node``."""
 
+    kernel_modules = ("stvtol_wind.kernels",)
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("fawg", **kwargs)
         values = declare_checked(self, SPECS)
