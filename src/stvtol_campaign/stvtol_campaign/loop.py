@@ -22,33 +22,47 @@ Each tick k reproduces, for every batch row, what the ROS graph does in lockstep
 Every core is the class the node uses, batched over rows with one seeded generator per row per
 random source (seeds offset per source as the run planner does), so row i equals the same
 seed run alone (batch size 1), and both equal the graph run up to floating-point round-off.
-A row that diverges stops being recorded at that tick (the graph run ends there) and is
-parked at its start state so the other rows carry on. Rows must stay in step on the timing
-decisions (odometry present, stale, safe output): a row that would take a different branch
-raises :class:`RowsOutOfStepError`, and the caller re-runs the rows one by one.
+The ticks run compiled (:func:`stvtol_campaign.engine.run_ticks`, one call per chunk of
+``progress_every`` ticks) on the cores' own state arrays; what does not depend on the
+vehicle's state (setpoints, fan speeds, the lumped disturbance, every random draw) is prepared
+per chunk by the cores themselves. A row that diverges stops being recorded at that tick (the
+graph run ends there) and is parked at its start state so the other rows carry on. Rows must
+stay in step on the timing decisions (odometry present, stale, safe output): a row that would
+take a different branch raises :class:`RowsOutOfStepError`, and the caller re-runs the rows
+one by one.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import get_type_hints
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
+from stvtol_campaign.engine import (
+    COMMAND_NOT_FINITE,
+    ESTIMATE_NOT_FINITE,
+    LATERAL_ALWAYS,
+    LATERAL_NONE,
+    LATERAL_SIX_DOF,
+    OUT_OF_STEP,
+    SINGULAR_INPUT_MATRIX,
+    ZERO_QUATERNION,
+    TickSettings,
+    run_ticks,
+)
 from stvtol_campaign.nodeconfig import (
     LoopSetup,
     dryden_parameters,
     fawg_parts,
     lumped_parameters,
 )
-from stvtol_common.frames import HOVER_PITCH, pitch_to_quaternion
-from stvtol_control.allocation import longitudinal_of
-from stvtol_control.controller import ControllerInputs, FlightController
+from stvtol_common.frames import HOVER_PITCH
+from stvtol_control.controller import FlightController
 from stvtol_control.model import ChannelModel
-from stvtol_control.observers import make_observer
-from stvtol_dynamics import layout as L
+from stvtol_control.observers import ObserverConfig, make_observer
 from stvtol_dynamics.imu import ImuModel
 from stvtol_dynamics.simulator import Outcome, PlantSimulator
 from stvtol_dynamics.trim import hover_trim
@@ -57,6 +71,8 @@ from stvtol_mocap_bridge.emulator_core import MocapEmulator
 from stvtol_wind.dryden_wind import DrydenWind
 from stvtol_wind.fawg_generator import FanArrayWindGenerator
 from stvtol_wind.fawg_profile import load_profile
+from stvtol_wind.kernels.dryden import DrydenConstants
+from stvtol_wind.kernels.fawg import JetConstants
 from stvtol_wind.lumped import LumpedDryden
 
 Array = NDArray[np.float64]
@@ -96,58 +112,11 @@ class BatchTraces:
     outcome: list[Outcome | None] = field(default_factory=list)
 
 
-def rotate(matrix: Array, vectors: Array) -> Array:
-    """R·v for stacks (B, 3, 3) and (B, 3), as an elementwise sum: unlike
-    ``Rotation.apply`` its rows do not depend on the batch size (row i = run i alone)."""
-    return np.sum(matrix * vectors[:, None, :], axis=-1)
-
-
-def nose_pitch(matrix: Array) -> Array:
-    """θ = atan2(−n_z, n_x) of the nose axis n = R e_x (``stvtol_common.frames``), per row."""
-    return np.arctan2(-matrix[:, 2, 0], matrix[:, 0, 0])
-
-
-def pitch_of(quaternion: Array) -> Array:
-    """θ of quaternions (B, 4) (x, y, z, w), batch-size independent."""
-    return nose_pitch(Rotation.from_quat(quaternion).as_matrix())
-
-
-class _Odometry:
-    """The newest odometry per row, as the observer and controller decode it."""
-
-    def __init__(self, batch: int) -> None:
-        self.have = np.zeros(batch, dtype=bool)
-        self.stamp_ns = np.full(batch, -1, dtype=np.int64)
-        self.position = np.zeros((batch, 3))
-        self.quaternion = np.tile([0.0, 0.0, 0.0, 1.0], (batch, 1))
-        self.pitch = np.zeros(batch)
-        self.velocity_ned = np.zeros((batch, 3))
-        self.body_rates = np.zeros((batch, 3))
-
-    def receive(self, stamp_ns: int, rows: NDArray[np.bool_], position: Array,
-                quaternion: Array, velocity_body: Array, rates: Array) -> None:
-        rows = rows & (stamp_ns > self.stamp_ns)
-        if not np.any(rows):
-            return
-        q = quaternion / np.linalg.norm(quaternion, axis=-1, keepdims=True)
-        matrix = Rotation.from_quat(q).as_matrix()
-        velocity_ned = rotate(matrix, velocity_body)
-        pitch = nose_pitch(matrix)
-        self.have |= rows
-        self.stamp_ns = np.where(rows, stamp_ns, self.stamp_ns)
-        self.position = np.where(rows[:, None], position, self.position)
-        self.quaternion = np.where(rows[:, None], q, self.quaternion)
-        self.pitch = np.where(rows, pitch, self.pitch)
-        self.velocity_ned = np.where(rows[:, None], velocity_ned, self.velocity_ned)
-        self.body_rates = np.where(rows[:, None], rates, self.body_rates)
-
-
-def _same(mask: NDArray[np.bool_], what: str) -> bool:
-    if np.all(mask):
-        return True
-    if not np.any(mask):
-        return False
-    raise RowsOutOfStepError(f"rows differ on {what}")
+def _dummy(constants_type: type) -> tuple:
+    """A named tuple of ``constants_type`` with zero fields: the kernel argument of a part the
+    run does not have (the compiled tick then has one type signature for every setup)."""
+    return constants_type(*(0 if kind is int else 0.0
+                            for kind in get_type_hints(constants_type).values()))
 
 
 def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None,
@@ -177,12 +146,14 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
     start_state = np.array([x0, z0, 0.0, 0.0, pitch0, 0.0])
     plant.reset(np.tile(start_state, (batch, 1)),
                 np.tile(plant_trim.actuator_state(plant_params), (batch, 1)))
+    plant.state = np.ascontiguousarray(plant.state)
     parked_state = plant.state.copy()
     imu = ImuModel(setup.imu, [s + offsets.get("plant", 0) for s in seeds])
     applied = np.tile(plant_trim.command(), (batch, 1))  # the plant's last valid command
 
     # -- wind nodes -----------------------------------------------------------------------
     fawg = dryden = lumped = None
+    fawg_autostart = False
     for source in setup.winds:
         row_seeds = np.array([s + source.seed_offset for s in seeds])
         if source.kind == "fawg":
@@ -195,24 +166,33 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
                                 altitude_m=source.values["altitude_offset"])
         else:
             lumped = LumpedDryden(lumped_parameters(source.values), row_seeds)
-    held_wind = {kind: np.zeros((batch, 3)) for kind in ("fawg", "dryden", "lumped")}
+    held_wind = np.zeros((3, batch, 3))  # fawg, dryden, lumped: the last valid sample
 
     # -- mocap emulator + bridge ----------------------------------------------------------
     emulator = MocapEmulator(setup.emulator, [s + offsets.get("mocap_emulator", 0)
                                               for s in seeds])
     bridge = BatchPoseEstimator(setup.estimator, batch)
-    observer_odom = _Odometry(batch)
-    controller_odom = _Odometry(batch)
+    divisor, latency = int(setup.emulator.rate_divisor), int(setup.emulator.latency_ticks)
+    slots = latency // divisor + 1
+    pending = (np.zeros((slots, batch, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (slots, batch, 1)),
+               np.zeros((slots, batch), dtype=np.bool_))
+    odometry = (np.zeros(batch, dtype=np.bool_), np.full(batch, -1, dtype=np.int64),
+                np.zeros((batch, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (batch, 1)),
+                np.zeros(batch), np.zeros((batch, 3)), np.zeros((batch, 3)))
 
     # -- observer and controller (node constructors) --------------------------------------
     model = ChannelModel(model_params)
     trim = model.trim
-    observer = None
-    if setup.observer is not None:
-        observer = make_observer(setup.observer_kind, model, setup.observer, (batch,))
+    observer = (make_observer(setup.observer_kind, model, setup.observer, (batch,))
+                if setup.observer is not None
+                else make_observer("leso", model, ObserverConfig(), (batch,)))
+    observer.check(dt)  # raises for an unstable discretisation, as the node does
+    observer_prefix, observer_states = observer.kernel_arguments()
     used_stamp = np.full(batch, -1, dtype=np.int64)
     core = FlightController(model, setup.controller, (batch,))
     core.reset(np.tile(np.asarray(setup.initial_setpoint)[[0, 2]], (batch, 1)), trim.pitch)
+    law_prefix, law_states, finish_prefix, finish_states = core.kernel_arguments()
+    core.last_command = np.array(core.last_command, dtype=float, order="C")
     published = np.tile(trim.command(), (batch, 1))  # the controller's last published command
 
     nan = np.nan
@@ -224,145 +204,114 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
         target=np.full((n, batch, 3), nan), command=np.full((n, batch, 4), nan),
         ticks=np.zeros(batch, dtype=np.int64), reason=[None] * batch, safe_ticks=0,
         outcome=[None] * batch)
-    alive = np.ones(batch, dtype=bool)
-    zeros3 = np.zeros((batch, 3))
-    limit = plant_params.servo_max_deflection
-    done_since_report = 0
+    alive = np.ones(batch, dtype=np.bool_)
+    stops = (np.zeros(batch, dtype=np.int64), np.zeros(batch), np.zeros(batch, dtype=np.int64),
+             np.zeros((batch, 3)))
+    safe_ticks = np.zeros(1, dtype=np.int64)
+    live_ticks = np.zeros(1, dtype=np.int64)
+    check = np.zeros((batch, 2))
 
-    for k in range(n):
-        t_ns = k * period_ns
-        t_s = t_ns / 1e9
-        truth = plant.ground_truth()
-        gyro, _ = imu.measure(truth.body_rates, zeros3)
-        target = setup.setpoint.at(t_s)
-        # wind nodes answer the tick's ground truth
-        wind = np.zeros((batch, 3))
-        lumped_input = np.zeros((batch, 3))
-        if fawg is not None:
-            if k == 0 and fawg_autostart:
-                fawg.start(t_ns)
-            fawg.advance(t_ns)
-            sample = fawg.wind_at(truth.position)
-            wind = wind + _checked(sample, setup.max_wind_speed, held_wind, "fawg")
-        if dryden is not None:
-            velocity_ned = rotate(Rotation.from_quat(truth.quaternion).as_matrix(),
-                                  truth.velocity_body)
-            sample = dryden.step_at(0.0 if k == 0 else dt, truth.position, velocity_ned)
-            wind = wind + _checked(sample, setup.max_wind_speed, held_wind, "dryden")
-        if lumped is not None:
-            value = lumped.value if k == 0 else lumped.step(dt)
-            sample = np.stack([np.zeros(batch), value[..., 1], value[..., 0]], axis=-1)
-            lumped_input = lumped_input + _checked(sample, setup.max_lumped_disturbance,
-                                                   held_wind, "lumped")
-        # mocap emulator → bridge → odometry
-        quaternion = truth.quaternion / np.linalg.norm(truth.quaternion, axis=-1, keepdims=True)
-        for capture in emulator.step(k, t_ns, truth.position, quaternion):
-            update = bridge.update(capture.stamp_ns, capture.position, capture.quaternion_xyzw,
-                                   capture.delivered)
-            position = update.position_ned
-            for odom in (observer_odom, controller_odom):
-                odom.receive(capture.stamp_ns, update.accepted, position,
-                             update.quaternion_frd_ned, update.velocity_body,
-                             update.angular_rate_body)
-        # observer
-        previous = trim.command() if k == 0 else published
-        estimate_msg = disturbance_msg = None
-        if observer is not None:
-            have = observer_odom.have
-            fresh = have & (observer_odom.stamp_ns > used_stamp) & (observer_odom.stamp_ns <= t_ns)
-            y = np.where(fresh[:, None], np.stack([observer_odom.pitch,
-                                                   observer_odom.position[:, 2]], -1), nan)
-            used_stamp = np.where(fresh, observer_odom.stamp_ns, used_stamp)
-            horizontal = np.where(have[:, None], np.stack([observer_odom.position[:, 0],
-                                                           observer_odom.velocity_ned[:, 0]], -1),
-                                  observer.horizontal)
-            rates = np.stack([observer_odom.body_rates[:, 1], observer_odom.velocity_ned[:, 2]],
-                             -1)
-            x_hat, d_hat = observer.update(y, longitudinal_of(previous), dt, horizontal, rates)
-            h = observer.horizontal
-            pitch_msg = pitch_of(pitch_to_quaternion(x_hat[:, 0]))
-            estimate_msg = np.stack([pitch_msg, x_hat[:, 1], x_hat[:, 2], x_hat[:, 3]], -1)
-            disturbance_msg = d_hat
-            traces.estimate[k] = np.stack([h[:, 0], h[:, 1], pitch_msg, x_hat[:, 2],
-                                           x_hat[:, 1], x_hat[:, 3]], -1)
-            traces.estimated_disturbance[k] = np.stack([np.zeros(batch), d_hat[:, 0],
-                                                        d_hat[:, 1]], -1)
-        # controller
-        odom = controller_odom
-        fresh_enough = odom.have & ((t_ns - odom.stamp_ns) * 1e-9
-                                    <= setup.controller_odom_timeout_s)
-        if _same(fresh_enough[alive] if np.any(alive) else fresh_enough, "odometry freshness"):
-            esmc = core.law == "esmc"
-            if esmc and not (np.all(np.isfinite(estimate_msg[alive]))
-                             and np.all(np.isfinite(disturbance_msg[alive]))):
-                raise RowsOutOfStepError("observer estimate not finite in a live row")
-            lateral: dict[str, Array] = {}
-            if setup.lateral_inputs == "always":
-                lateral = dict(quaternion=odom.quaternion, body_rates=odom.body_rates)
-            elif setup.lateral_inputs == "six_dof":
-                lateral = dict(quaternion=odom.quaternion, body_rates=gyro,
-                               lateral_position=np.stack([odom.position[:, 1],
-                                                          odom.velocity_ned[:, 1]], -1),
-                               lateral_setpoint=np.full(batch, target[1]))
-            inputs = ControllerInputs(
-                setpoint=np.tile(target[[0, 2]], (batch, 1)), position=odom.position[:, [0, 2]],
-                velocity=odom.velocity_ned[:, [0, 2]], pitch=odom.pitch,
-                pitch_rate=odom.body_rates[:, 1] if esmc else gyro[:, 1],
-                estimate=estimate_msg if esmc else None,
-                disturbance=disturbance_msg if esmc else None, **lateral)
-            output = core.step(inputs)
-            if not np.all(np.isfinite(output.command[alive])):
-                raise RowsOutOfStepError("non-finite command in a live row")
-            published = output.command
-            ref = output.reference
-            traces.reference[k] = np.stack([ref[:, 0], ref[:, 2],
-                                            pitch_of(pitch_to_quaternion(ref[:, 4])),
-                                            ref[:, 5], ref[:, 1], ref[:, 3]], -1)
-        else:
-            published = core.last_command.copy()
-            traces.safe_ticks += 1
-        # plant: sanitise, record, integrate, check
-        finite = np.all(np.isfinite(published), axis=-1)
-        clipped = published.copy()
-        clipped[:, :2] = np.clip(clipped[:, :2], -limit, limit)
-        clipped[:, 2:] = np.clip(clipped[:, 2:], 0.0, 1.0)
-        applied = np.where(finite[:, None], clipped, applied)
-        d = plant.true_disturbance(applied, wind, lumped_input)
-        live = alive[:, None]
-        traces.truth[k] = np.where(live, np.stack(
-            [truth.position[:, 0], truth.velocity_ned[:, 0], pitch_of(quaternion),
-             truth.body_rates[:, 1], truth.position[:, 2], truth.velocity_ned[:, 2]], -1), nan)
-        traces.true_disturbance[k] = np.where(live, d[:, [L.D_U, L.D_Q, L.D_W]], nan)
-        traces.position[k] = np.where(live, truth.position, nan)
-        traces.target[k] = np.where(live, np.tile(target, (batch, 1)), nan)
-        traces.command[k] = np.where(live, published, nan)
-        for array in (traces.reference, traces.estimate, traces.estimated_disturbance):
-            array[k] = np.where(live, array[k], nan)
-        traces.ticks[alive] = k + 1
-        plant.step(applied, wind, lumped_input)
-        for b, stop in enumerate(plant.row_stops()):
-            if stop is not None and alive[b]:  # diverged or hit the wind wall
-                alive[b] = False
-                traces.reason[b] = f"plant: run stopped, {stop.reason}"
-                traces.outcome[b] = stop.outcome
-        if not np.all(alive):
-            state = plant.state.copy()
-            state[~alive] = parked_state[~alive]
-            plant.state = state
-        done_since_report += int(np.sum(alive))
-        if progress is not None and (k + 1) % progress_every == 0:
+    limits = plant.limits
+    wall = limits.wall
+    north, east, _ = wall.normal if wall is not None else (0.0, 0.0, 0.0)
+    gains = core.esmc.gains
+    settings = TickSettings(
+        period_ns=int(period_ns), dt=float(dt), substeps=int(setup.physics_substeps),
+        model=int(plant.model.kind), servo_limit=float(plant_params.servo_max_deflection),
+        max_wind_speed=float(setup.max_wind_speed),
+        max_lumped=float(setup.max_lumped_disturbance),
+        odom_timeout_s=float(setup.controller_odom_timeout_s),
+        lateral={"always": LATERAL_ALWAYS, "six_dof": LATERAL_SIX_DOF}.get(
+            setup.lateral_inputs, LATERAL_NONE),
+        esmc=core.law == "esmc", min_det=float(gains.min_det),
+        max_condition=float(gains.max_condition), ground_z=float(limits.ground_z),
+        has_wall=wall is not None, wall_north=float(north), wall_east=float(east),
+        wall_x=float(wall.x) if wall is not None else 0.0,
+        max_distance=float(limits.max_distance), max_tilt=float(limits.max_tilt_from_vertical),
+        max_rate=float(limits.max_body_rate), has_fawg=fawg is not None,
+        has_dryden=dryden is not None, has_lumped=lumped is not None,
+        has_observer=setup.observer is not None, rate_divisor=divisor, latency_ticks=latency)
+    if fawg is not None:
+        jets = fawg.flow.constants
+        center_y, center_z = fawg.flow.fan_centers
+        fans = int(np.prod(fawg.fans.speeds.shape[1:]))
+    else:
+        jets, center_y, center_z, fans = _dummy(JetConstants), np.zeros(1), np.zeros(1), 1
+    if dryden is not None:
+        dryden_constants, dryden_state = dryden._constants, dryden._state
+        dryden_sigmas, draws = dryden._sigmas, (dryden._draws,)
+    else:
+        dryden_constants, dryden_state = _dummy(DrydenConstants), np.zeros((batch, 5))
+        dryden_sigmas, draws = np.zeros((batch, 3)), (1,)
+
+    done_since_report = 0
+    k = 0
+    while k < n:
+        count = min(int(progress_every), n - k)
+        ticks_ns = (k + np.arange(count)) * period_ns
+        targets = np.array([setup.setpoint.at(t / 1e9) for t in ticks_ns], dtype=float)
+        gyro_noise = np.stack([imu.draw_noise()[0] for _ in range(count)])
+        fan_speeds = np.zeros((count, batch, fans))
+        lumped_values = np.zeros((count, batch, 2))
+        dryden_normals = np.zeros((count, batch) + tuple(draws))
+        for i, t_ns in enumerate(ticks_ns.tolist()):
+            if fawg is not None:
+                if k + i == 0 and fawg_autostart:
+                    fawg.start(t_ns)
+                fawg.advance(t_ns)
+                fan_speeds[i] = fawg.fans.speeds.reshape(batch, -1)
+            if lumped is not None:
+                lumped_values[i] = lumped.value if k + i == 0 else lumped.step(dt)
+            if dryden is not None:
+                dryden_normals[i] = dryden._draw()
+        capture_normals = np.zeros((count, batch, 9))
+        capture_uniforms = np.zeros((count, batch, 2))
+        capture_drop = np.zeros(count, dtype=np.bool_)
+        capture_outlier = np.zeros(count, dtype=np.bool_)
+        for i, t_ns in enumerate(ticks_ns.tolist()):
+            if (k + i) % divisor == 0:
+                (capture_normals[i], capture_uniforms[i], capture_drop[i],
+                 capture_outlier[i]) = emulator.plan_capture(t_ns)
+        live_ticks[0] = 0
+        status, reached = run_ticks(
+            settings, k, count, plant.model.constants, plant.nominal.constants, plant.state,
+            parked_state, applied, alive, *stops, imu.gyro_bias, gyro_noise, targets, jets,
+            center_y, center_z, fan_speeds, dryden_constants, dryden_state, dryden_sigmas,
+            dryden_normals, lumped_values, held_wind, emulator._constants,
+            emulator._world_inverse, emulator._backward, capture_normals, capture_uniforms,
+            capture_drop, capture_outlier, *pending, bridge._constants, bridge._world,
+            bridge._forward, bridge.flags, bridge.state, bridge.counters, *odometry,
+            observer_prefix, observer_states, observer_states[0], observer_states[1],
+            observer_states[2], observer_states[7], used_stamp, law_prefix, law_states,
+            finish_prefix, finish_states, core.previous_input.reshape(-1, 2),
+            core.actuators.state.reshape(-1, 2), core.last_command, published, traces.truth,
+            traces.reference, traces.estimate, traces.true_disturbance,
+            traces.estimated_disturbance, traces.position, traces.target, traces.command,
+            traces.ticks, safe_ticks, live_ticks, check)
+        if status == OUT_OF_STEP:
+            raise RowsOutOfStepError("rows differ on odometry freshness")
+        if status == ESTIMATE_NOT_FINITE:
+            raise RowsOutOfStepError("observer estimate not finite in a live row")
+        if status == COMMAND_NOT_FINITE:
+            raise RowsOutOfStepError("non-finite command in a live row")
+        if status == SINGULAR_INPUT_MATRIX:
+            core.esmc.check(check)
+        if status == ZERO_QUATERNION:
+            raise ValueError("quaternion has zero or NaN norm")
+        done_since_report += int(live_ticks[0])
+        if progress is not None:
             progress(done_since_report)
             done_since_report = 0
+        k = reached
         if not np.any(alive):
             break
-    if progress is not None and done_since_report:
-        progress(done_since_report)
+    traces.safe_ticks = int(safe_ticks[0])
+    code, value, tick, position = stops
+    for b in np.flatnonzero(code):
+        time = 0.0
+        for _ in range(int(tick[b]) + 1):
+            time += dt
+        stop = plant.stop_of(int(code[b]), float(value[b]), position[b], time)
+        traces.reason[b] = f"plant: run stopped, {stop.reason}"
+        traces.outcome[b] = stop.outcome
     return traces
-
-
-def _checked(sample: Array, limit: float, held: dict[str, Array], kind: str) -> Array:
-    """The plant's input check: non-finite or beyond ``limit`` → hold the last valid sample."""
-    ok = np.all(np.isfinite(sample), axis=-1) & (np.max(np.abs(
-        np.nan_to_num(sample, nan=np.inf)), axis=-1) <= limit)
-    held[kind] = np.where(ok[:, None], sample, held[kind])
-    return held[kind]

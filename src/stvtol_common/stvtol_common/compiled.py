@@ -9,12 +9,18 @@ run alone are equal bit for bit.
 
 The options are fixed here, once:
 
-- ``cache=True``: the machine code is stored next to the source (``__pycache__``) and loaded
-  by the next process in ~0.1 s per kernel instead of compiled again;
+- ``cache=True``: the machine code is stored on disk (see *Cache validity*) and loaded by the
+  next process in ~0.1 s per kernel instead of compiled again;
 - no ``fastmath``: IEEE-754 double arithmetic with no re-association or contraction, so a
   result does not depend on how LLVM vectorises a loop;
 - ``error_model="numpy"``: a division by zero gives inf/NaN as in NumPy (which the plant's
   divergence checks then report) instead of raising inside the kernel.
+
+**Cache validity.** Numba keys a function's cache on its own source file only: a compiled
+caller (the batch engine) would keep running the old machine code of a kernel it inlined from
+another file after that file changed. So the cache lives in a directory named by a hash of
+every kernel source (:func:`cache_directory`: the ``kernels`` subpackages, the engine and this
+module): any change to any of them starts a new, empty cache, and a stale one is never loaded.
 
 A module with kernels lists itself in :data:`KERNEL_MODULES` and defines ``warm()``, which
 calls each of its kernels once with representative arguments (the types the callers pass, so
@@ -24,12 +30,17 @@ the cached specialisation is the one used). ``python -m stvtol_common.compiled``
 
 from __future__ import annotations
 
+import hashlib
 import importlib
+import importlib.util
+import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any, TypeVar
 
+import numba
 from numba import njit
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -43,7 +54,39 @@ KERNEL_MODULES: tuple[str, ...] = (
     "stvtol_wind.kernels",
     "stvtol_mocap_bridge.kernels",
     "stvtol_control.kernels",
+    "stvtol_campaign.engine",
 )
+
+
+#: The packages whose ``kernels`` subpackage (and the engine) the cache key covers.
+_KERNEL_PACKAGES = ("stvtol_dynamics", "stvtol_wind", "stvtol_mocap_bridge", "stvtol_control",
+                    "stvtol_campaign")
+
+
+def _kernel_sources() -> list[Path]:
+    """Every source file whose code a compiled function may inline, in a fixed order."""
+    files = [Path(__file__)]
+    for package in _KERNEL_PACKAGES:
+        spec = importlib.util.find_spec(package)
+        if spec is None or not spec.submodule_search_locations:
+            continue
+        root = Path(next(iter(spec.submodule_search_locations)))
+        files += sorted((root / "kernels").glob("*.py"))
+        files += sorted(root.glob("engine*.py"))
+    return files
+
+
+def cache_directory() -> Path:
+    """Where the compiled kernels are cached: ``<environment>/numba-cache/<hash of every
+    kernel source>`` (module docstring), under the Python environment (the virtualenv)."""
+    digest = hashlib.sha256()
+    for path in _kernel_sources():
+        digest.update(str(path.name).encode())
+        digest.update(path.read_bytes())
+    return Path(sys.prefix) / "numba-cache" / digest.hexdigest()[:16]
+
+
+numba.config.CACHE_DIR = str(cache_directory())
 
 
 def kernel(function: F) -> F:
@@ -69,9 +112,23 @@ def warm(modules: Sequence[str] = KERNEL_MODULES) -> list[tuple[str, float]]:
     return timings
 
 
+def prune_caches() -> list[Path]:
+    """Remove the cache directories of other kernel sources than these; returns them."""
+    current = Path(numba.config.CACHE_DIR)
+    removed = []
+    for directory in sorted(current.parent.glob("*")):
+        if directory.is_dir() and directory != current:
+            shutil.rmtree(directory, ignore_errors=True)
+            removed.append(directory)
+    return removed
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m stvtol_common.compiled [MODULE …]``: compile and cache the kernels."""
+    """``python -m stvtol_common.compiled [MODULE …]``: compile and cache the kernels (and
+    drop the caches of older kernel sources)."""
     names = list(argv if argv is not None else sys.argv[1:]) or list(KERNEL_MODULES)
+    prune_caches()
+    print(f"compiled kernels: cache {numba.config.CACHE_DIR} (the first build takes minutes)")
     started = time.perf_counter()
     for name, seconds in warm(names):
         print(f"  kernels of {name}: ready in {seconds:.1f} s")

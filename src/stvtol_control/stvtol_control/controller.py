@@ -233,6 +233,46 @@ class FlightController:
                 int(self.lateral_position.gains.enabled))
         return self._constants_cache
 
+    def kernel_arguments(self) -> tuple[tuple, tuple, tuple, tuple]:
+        """What :meth:`step` hands the two kernels besides the tick's inputs and outputs:
+        (law constants, law state arrays, finish constants, finish state arrays) for
+        :func:`~stvtol_control.kernels.controller.controller_law_rows` and
+        :func:`~stvtol_control.kernels.controller.controller_finish_rows`. The state arrays
+        are the controller's own (C-contiguous, updated in place by the kernels); the batch
+        engine (``stvtol_campaign.engine``) steps the controller through them."""
+        shape = self.batch_shape
+        law = ESMC_LAW if self.law == "esmc" else PID_LAW
+        k = self._constants
+        position_filter, pitch_filter = self.position_filter, self.pitch_filter
+        position_filter.state = own_state(position_filter.state, shape + (2, 2))
+        pitch_filter.state = own_state(pitch_filter.state, shape + (2,))
+        self.position_loop.integral = own_state(self.position_loop.integral, shape)
+        pid = self.pid
+        pid.integral = own_state(pid.integral, shape + (2,))
+        self.previous_input = own_state(self.previous_input, shape + (2,))
+        yaw_filter = self.yaw_filter
+        yaw_filter.state = own_state(yaw_filter.state, shape + (2,))
+        self.lateral.integral = own_state(self.lateral.integral, shape + (2,))
+        loop = self.lateral_position.loop
+        loop.integral = own_state(loop.integral, shape)
+        law_prefix = (self.model.constants, self.esmc.constants, pid.constants,
+                      self.position_loop.constants, k, law)
+        law_states = (
+            position_filter._phi_rows, position_filter._gamma_rows, position_filter._omega_rows,
+            position_filter.state.reshape(-1, 2), pitch_filter._phi_rows,
+            pitch_filter._gamma_rows, pitch_filter._omega_rows, pitch_filter.state.reshape(-1, 2),
+            self.position_loop.integral.reshape(-1), pid.integral.reshape(-1, 2),
+            pid._last_saturated.reshape(-1, 2), pid._last_direction.reshape(-1, 2),
+            self.previous_input.reshape(-1, 2), self.actuators.state.reshape(-1, 2))
+        finish_prefix = (self.lateral.constants, loop.constants, self.config.limits.constants,
+                         self.actuators.constants, k, law)
+        finish_states = (
+            yaw_filter._phi_rows, yaw_filter._gamma_rows, yaw_filter._omega_rows,
+            yaw_filter.state.reshape(-1, 2), self.lateral.integral.reshape(-1, 2),
+            loop.integral.reshape(-1), pid._last_saturated.reshape(-1, 2),
+            pid._last_direction.reshape(-1, 2))
+        return law_prefix, law_states, finish_prefix, finish_states
+
     def step(self, inputs: ControllerInputs, integrate: bool = True,
              pitch_command: ArrayLike | None = None) -> ControllerOutput:
         """One tick; ``integrate=False`` freezes the integrators (stale inputs);
@@ -241,38 +281,23 @@ class FlightController:
         is :func:`stvtol_control.kernels.controller.controller_law_rows` and
         :func:`~stvtol_control.kernels.controller.controller_finish_rows`; between them the
         ESMC's B and the attitude are checked (errors raised here)."""
-        cfg = self.config
         shape = self.batch_shape
         esmc = self.law == "esmc"
         if esmc and (inputs.estimate is None or inputs.disturbance is None):
             raise ValueError("ESMC needs the observer estimate and disturbance")
-        law = ESMC_LAW if esmc else PID_LAW
         flag = int(integrate)
-        k = self._constants
-        position_filter, pitch_filter = self.position_filter, self.pitch_filter
-        position_filter.state = own_state(position_filter.state, shape + (2, 2))
-        pitch_filter.state = own_state(pitch_filter.state, shape + (2,))
-        self.position_loop.integral = own_state(self.position_loop.integral, shape)
-        pid = self.pid
-        pid.integral = own_state(pid.integral, shape + (2,))
+        law_prefix, law_states, finish_prefix, finish_states = self.kernel_arguments()
         u_lon = np.empty(shape + (2,))
         sliding = np.empty(shape + (2,))
         reference = np.empty(shape + (6,))
         check = np.empty(shape + (2,))
         theta_d = as_column(0.0 if pitch_command is None else pitch_command, shape)
         controller_law_rows(
-            self.model.constants, self.esmc.constants, pid.constants,
-            self.position_loop.constants, k, law, flag, as_rows(inputs.setpoint, shape, 2),
+            *law_prefix, flag, as_rows(inputs.setpoint, shape, 2),
             as_rows(inputs.position, shape, 2), as_rows(inputs.velocity, shape, 2),
             as_column(inputs.pitch, shape), as_column(inputs.pitch_rate, shape),
             as_rows(inputs.estimate if esmc else 0.0, shape, 4),
-            as_rows(inputs.disturbance if esmc else 0.0, shape, 2),
-            position_filter._phi_rows, position_filter._gamma_rows, position_filter._omega_rows,
-            position_filter.state.reshape(-1, 2), pitch_filter._phi_rows,
-            pitch_filter._gamma_rows, pitch_filter._omega_rows, pitch_filter.state.reshape(-1, 2),
-            self.position_loop.integral.reshape(-1), pid.integral.reshape(-1, 2),
-            pid._last_saturated.reshape(-1, 2), pid._last_direction.reshape(-1, 2),
-            as_rows(self.previous_input, shape, 2), self.actuators.state.reshape(-1, 2),
+            as_rows(inputs.disturbance if esmc else 0.0, shape, 2), *law_states,
             int(pitch_command is not None), theta_d.reshape(-1), u_lon.reshape(-1, 2),
             sliding.reshape(-1, 2), reference.reshape(-1, 6), check.reshape(-1, 2))
         if esmc:
@@ -282,26 +307,16 @@ class FlightController:
         quaternion = as_rows(inputs.quaternion if has_lateral else 1.0, shape, 4)
         if has_lateral:
             check_quaternions(quaternion)
-        yaw_filter = self.yaw_filter
-        yaw_filter.state = own_state(yaw_filter.state, shape + (2,))
-        self.lateral.integral = own_state(self.lateral.integral, shape + (2,))
-        loop = self.lateral_position.loop
-        loop.integral = own_state(loop.integral, shape)
         command = np.empty(shape + (4,))
         longitudinal = np.empty(shape + (2,))
         flags = np.empty(shape + (4,))
         lateral_reference = np.zeros(shape + (3,))
         controller_finish_rows(
-            self.lateral.constants, loop.constants, cfg.limits.constants,
-            self.actuators.constants, k, law, flag, int(has_lateral), int(has_position),
+            *finish_prefix, flag, int(has_lateral), int(has_position),
             quaternion, as_rows(inputs.body_rates if has_lateral else 0.0, shape, 3),
             as_rows(inputs.lateral_position if has_position else 0.0, shape, 2),
             as_column(inputs.lateral_setpoint if inputs.lateral_setpoint is not None else 0.0,
-                      shape),
-            yaw_filter._phi_rows, yaw_filter._gamma_rows, yaw_filter._omega_rows,
-            yaw_filter.state.reshape(-1, 2), self.lateral.integral.reshape(-1, 2),
-            loop.integral.reshape(-1), pid._last_saturated.reshape(-1, 2),
-            pid._last_direction.reshape(-1, 2), u_lon.reshape(-1, 2),
+                      shape), *finish_states, u_lon.reshape(-1, 2),
             self.actuators.state.reshape(-1, 2), command.reshape(-1, 4),
             longitudinal.reshape(-1, 2), flags.reshape(-1, 4), lateral_reference.reshape(-1, 3))
         self.previous_input = longitudinal

@@ -248,14 +248,22 @@ class Observer:
         if horizontal is not None:
             self.horizontal = np.broadcast_to(np.asarray(horizontal, float),
                                               shape + (2,)).copy()
-        observer_rows(self.model.constants, self.constants, self._kernel_gains, float(dt),
-                      as_rows(y, shape, 2), as_rows(u, shape, 2),
-                      as_rows(0.0 if rates is None else rates, shape, 2),
-                      self.z.reshape(-1, 2 * self.order), self.horizontal.reshape(-1, 2),
-                      self._f.reshape(-1, 2), self._j1.reshape(-1, 4), self._j2.reshape(-1, 4),
-                      self._started.reshape(-1, 1), self.actuators.state.reshape(-1, 2),
-                      self._lag_term.reshape(-1, 2), self.last_error.reshape(-1, 2))
+        prefix, states = self.kernel_arguments()
+        observer_rows(*prefix, float(dt), as_rows(y, shape, 2), as_rows(u, shape, 2),
+                      as_rows(0.0 if rates is None else rates, shape, 2), *states)
         return self.estimate, self.disturbance
+
+    def kernel_arguments(self) -> tuple[tuple, tuple]:
+        """What :meth:`update` hands :func:`~stvtol_control.kernels.observers.observer_rows`
+        besides Δt and the tick's y, u and rates: (constants, state arrays). The arrays are the
+        observer's own, updated in place (z, horizontal, f, J₁, J₂, started, actuator model,
+        lag term, last innovation); the batch engine (``stvtol_campaign.engine``) steps the
+        observer through them."""
+        return ((self.model.constants, self.constants, self._kernel_gains),
+                (self.z.reshape(-1, 2 * self.order), self.horizontal.reshape(-1, 2),
+                 self._f.reshape(-1, 2), self._j1.reshape(-1, 4), self._j2.reshape(-1, 4),
+                 self._started.reshape(-1, 1), self.actuators.state.reshape(-1, 2),
+                 self._lag_term.reshape(-1, 2), self.last_error.reshape(-1, 2)))
 
 
 class LESO(Observer):

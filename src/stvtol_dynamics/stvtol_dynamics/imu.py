@@ -50,8 +50,13 @@ class ImuModel:
             return self.generators[0].normal(0.0, 1.0, 3) * scale
         return np.stack([g.normal(0.0, 1.0, 3) for g in self.generators]) * scale
 
+    def draw_noise(self) -> tuple[Array, Array]:
+        """The white noise (n_g [rad/s], n_a [m/s²]) of one sample, drawn in that order: what
+        :meth:`measure` adds (the batch engine draws a chunk of ticks ahead with it)."""
+        return self._draw(self.noise.gyro_noise), self._draw(self.noise.accel_noise)
+
     def measure(self, body_rates: Array, specific_force: Array) -> tuple[Array, Array]:
         """(gyro [rad/s], accelerometer [m/s²]) for true body rates and specific force."""
-        gyro = body_rates + self.gyro_bias + self._draw(self.noise.gyro_noise)
-        accel = specific_force + self.accel_bias + self._draw(self.noise.accel_noise)
-        return gyro, accel
+        gyro_noise, accel_noise = self.draw_noise()
+        return (body_rates + self.gyro_bias + gyro_noise,
+                specific_force + self.accel_bias + accel_noise)

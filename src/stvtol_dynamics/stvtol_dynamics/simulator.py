@@ -364,9 +364,13 @@ class PlantSimulator:
         return codes, values, positions
 
     def _stop(self, code: int, value: float, position: Array) -> RunStop:
+        return self.stop_of(code, value, position, self.time)
+
+    def stop_of(self, code: int, value: float, position: Array, time: float) -> RunStop:
         """The :class:`RunStop` of a failed check ``code`` with its ``value`` (see
-        :mod:`stvtol_dynamics.kernels.checks`) for a row at NED ``position``."""
-        limits, t = self.limits, self.time
+        :mod:`stvtol_dynamics.kernels.checks`) for a row at NED ``position`` at ``time`` [s]
+        (the texts of :meth:`check`)."""
+        limits, t = self.limits, time
         checks = K.checks
         if code == checks.NON_FINITE:
             return RunStop(Outcome.DIVERGED, f"state became non-finite at t={t:.3f} s")

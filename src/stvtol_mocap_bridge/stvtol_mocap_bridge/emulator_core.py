@@ -160,25 +160,20 @@ class MocapEmulator:
             released.append(self._pending.popleft())
         return released
 
-    def _capture(
-        self, tick: int, stamp_ns: int, position_ned: ArrayLike, quaternion_frd_ned: ArrayLike
-    ) -> MocapSample:
-        config = self.config
+    def plan_capture(self, stamp_ns: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                   bool, bool]:
+        """What a capture stamped ``stamp_ns`` draws and is scheduled for, in the order every
+        capture takes them: each row's 9 normals then 2 uniforms (B, 9), (B, 2), whether a
+        dropout window covers it and whether an outlier is due (the batch engine plans a
+        chunk of ticks ahead with it)."""
         batch = self.batch_size
-        position = kernel_array(position_ned, (batch, 3))
-        quaternion = kernel_array(quaternion_frd_ned, (batch, 4))
-        # scipy's Rotation.from_quat, which the model composed with, refuses a zero, NaN or Inf
-        # quaternion: so does this (every component finite, not all zero, in every row).
-        if not valid_attitudes(quaternion):
-            raise ValueError("Found zero, NaN or Inf norm quaternions in the true attitude")
-        # Every capture draws 9 normals then 2 uniforms from each row's generator.
+        config = self.config
         normals = np.empty((batch, NORMALS))
         uniforms = np.empty((batch, UNIFORMS))
         for row, generator in enumerate(self.generators):
             generator.standard_normal(out=normals[row])
             generator.random(out=uniforms[row])
         self.captures += 1
-
         time_s = stamp_ns / NANOSECONDS_PER_SECOND
         scheduled_drop = any(start <= time_s < end for start, end in config.dropout_windows_s)
         scheduled_outlier = False
@@ -186,6 +181,19 @@ class MocapEmulator:
         while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
             scheduled_outlier = True
             self._next_outlier += 1
+        return normals, uniforms, scheduled_drop, scheduled_outlier
+
+    def _capture(
+        self, tick: int, stamp_ns: int, position_ned: ArrayLike, quaternion_frd_ned: ArrayLike
+    ) -> MocapSample:
+        batch = self.batch_size
+        position = kernel_array(position_ned, (batch, 3))
+        quaternion = kernel_array(quaternion_frd_ned, (batch, 4))
+        # scipy's Rotation.from_quat, which the model composed with, refuses a zero, NaN or Inf
+        # quaternion: so does this (every component finite, not all zero, in every row).
+        if not valid_attitudes(quaternion):
+            raise ValueError("Found zero, NaN or Inf norm quaternions in the true attitude")
+        normals, uniforms, scheduled_drop, scheduled_outlier = self.plan_capture(stamp_ns)
         out_position = np.empty((batch, 3))
         out_quaternion = np.empty((batch, 4))
         delivered = np.empty(batch, dtype=np.bool_)
