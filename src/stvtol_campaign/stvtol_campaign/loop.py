@@ -249,8 +249,8 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
     while k < n:
         count = min(int(progress_every), n - k)
         ticks_ns = (k + np.arange(count)) * period_ns
-        targets = np.array([setup.setpoint.at(t / 1e9) for t in ticks_ns], dtype=float)
-        gyro_noise = np.stack([imu.draw_noise()[0] for _ in range(count)])
+        targets = np.ascontiguousarray(setup.setpoint.at(ticks_ns / 1e9), dtype=float)
+        gyro_noise = np.ascontiguousarray(imu.draw_noise(count)[0])
         fan_speeds = np.zeros((count, batch, fans))
         lumped_values = np.zeros((count, batch, 2))
         dryden_normals = np.zeros((count, batch) + tuple(draws))
@@ -268,10 +268,9 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
         capture_uniforms = np.zeros((count, batch, 2))
         capture_drop = np.zeros(count, dtype=np.bool_)
         capture_outlier = np.zeros(count, dtype=np.bool_)
-        for i, t_ns in enumerate(ticks_ns.tolist()):
-            if (k + i) % divisor == 0:
-                (capture_normals[i], capture_uniforms[i], capture_drop[i],
-                 capture_outlier[i]) = emulator.plan_capture(t_ns)
+        captured = np.flatnonzero((k + np.arange(count)) % divisor == 0)
+        (capture_normals[captured], capture_uniforms[captured], capture_drop[captured],
+         capture_outlier[captured]) = emulator.plan_captures(ticks_ns[captured].tolist())
         live_ticks[0] = 0
         status, reached = run_ticks(
             settings, k, count, plant.model.constants, plant.nominal.constants, plant.state,

@@ -50,10 +50,21 @@ class ImuModel:
             return self.generators[0].normal(0.0, 1.0, 3) * scale
         return np.stack([g.normal(0.0, 1.0, 3) for g in self.generators]) * scale
 
-    def draw_noise(self) -> tuple[Array, Array]:
-        """The white noise (n_g [rad/s], n_a [m/s²]) of one sample, drawn in that order: what
-        :meth:`measure` adds (the batch engine draws a chunk of ticks ahead with it)."""
-        return self._draw(self.noise.gyro_noise), self._draw(self.noise.accel_noise)
+    def draw_noise(self, samples: int | None = None) -> tuple[Array, Array]:
+        """The white noise (n_g [rad/s], n_a [m/s²]) of one sample — or of ``samples``
+        consecutive ones, with a leading axis — in the draw order of :meth:`measure`: per run
+        and sample 3 gyro then 3 accelerometer standard normals (one ``normal`` call per run
+        for all the samples gives the same stream; the batch engine draws a chunk of ticks
+        ahead with it)."""
+        count = 1 if samples is None else int(samples)
+        draws = np.stack([g.normal(0.0, 1.0, (count, 6)) for g in self.generators], axis=1)
+        gyro = draws[..., :3] * self.noise.gyro_noise
+        accel = draws[..., 3:] * self.noise.accel_noise
+        if not self.batched:
+            gyro, accel = gyro[:, 0], accel[:, 0]
+        if samples is None:
+            return gyro[0], accel[0]
+        return gyro, accel
 
     def measure(self, body_rates: Array, specific_force: Array) -> tuple[Array, Array]:
         """(gyro [rad/s], accelerometer [m/s²]) for true body rates and specific force."""

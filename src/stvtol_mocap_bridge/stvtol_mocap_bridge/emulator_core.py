@@ -42,6 +42,7 @@ from stvtol_mocap_bridge.kernels.emulator import (
     UNIFORMS,
     EmulatorConstants,
     capture_rows,
+    draw_captures,
     valid_attitudes,
 )
 from stvtol_mocap_bridge.mocap_frames import MocapFrame, frame_maps
@@ -162,26 +163,37 @@ class MocapEmulator:
 
     def plan_capture(self, stamp_ns: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                    bool, bool]:
-        """What a capture stamped ``stamp_ns`` draws and is scheduled for, in the order every
-        capture takes them: each row's 9 normals then 2 uniforms (B, 9), (B, 2), whether a
-        dropout window covers it and whether an outlier is due (the batch engine plans a
-        chunk of ticks ahead with it)."""
-        batch = self.batch_size
-        config = self.config
-        normals = np.empty((batch, NORMALS))
-        uniforms = np.empty((batch, UNIFORMS))
+        """:meth:`plan_captures` of one capture: (B, 9) normals, (B, 2) uniforms, dropout
+        window, outlier due."""
+        normals, uniforms, drop, outlier = self.plan_captures([stamp_ns])
+        return normals[0], uniforms[0], bool(drop[0]), bool(outlier[0])
+
+    def plan_captures(self, stamps_ns: Sequence[int]) -> tuple[
+            NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+        """What consecutive captures stamped ``stamps_ns`` draw and are scheduled for, in the
+        order every capture takes them: each row's 9 normals then 2 uniforms per capture
+        (:func:`~stvtol_mocap_bridge.kernels.emulator.draw_captures`), (C, B, 9) and
+        (C, B, 2); whether a dropout window covers each and whether an outlier is due, (C,).
+        The capture path and the batch engine (which plans a chunk of ticks ahead) both take
+        their variates from here."""
+        count = len(stamps_ns)
+        normals = np.empty((self.batch_size, count, NORMALS))
+        uniforms = np.empty((self.batch_size, count, UNIFORMS))
         for row, generator in enumerate(self.generators):
-            generator.standard_normal(out=normals[row])
-            generator.random(out=uniforms[row])
-        self.captures += 1
-        time_s = stamp_ns / NANOSECONDS_PER_SECOND
-        scheduled_drop = any(start <= time_s < end for start, end in config.dropout_windows_s)
-        scheduled_outlier = False
+            draw_captures(generator, normals[row], uniforms[row])
+        self.captures += count
+        config = self.config
+        drop = np.zeros(count, dtype=np.bool_)
+        outlier = np.zeros(count, dtype=np.bool_)
         times = config.outlier_times_s
-        while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
-            scheduled_outlier = True
-            self._next_outlier += 1
-        return normals, uniforms, scheduled_drop, scheduled_outlier
+        for c, stamp_ns in enumerate(stamps_ns):
+            time_s = stamp_ns / NANOSECONDS_PER_SECOND
+            drop[c] = any(start <= time_s < end for start, end in config.dropout_windows_s)
+            while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
+                outlier[c] = True
+                self._next_outlier += 1
+        return (np.ascontiguousarray(normals.transpose(1, 0, 2)),
+                np.ascontiguousarray(uniforms.transpose(1, 0, 2)), drop, outlier)
 
     def _capture(
         self, tick: int, stamp_ns: int, position_ned: ArrayLike, quaternion_frd_ned: ArrayLike

@@ -8,8 +8,9 @@ Per capture of a run, in NED/FRD, then converted to the mocap convention
 
 with the run's variates of this capture: normals (n_p, n_θ, d) = n[0:3], n[3:6], n[6:9] and
 uniforms u; the capture is delivered when u[0] ≥ p_drop and no scheduled window covers it, and
-is an outlier when u[1] < p_outlier or one is scheduled. The draws are the caller's (Python,
-one generator per run); the kernel only does the arithmetic.
+is an outlier when u[1] < p_outlier or one is scheduled. The draws come from one generator per
+run, taken in a fixed order by :func:`draw_captures`; the capture kernels only do the
+arithmetic.
 """
 
 from __future__ import annotations
@@ -62,6 +63,20 @@ def _noisy(value: float, sigma: float, normal: float, outlier: bool, magnitude: 
 
 
 @kernel
+def draw_captures(generator: np.random.Generator, normals: np.ndarray,
+                  uniforms: np.ndarray) -> None:
+    """The variates of consecutive captures of one run, in the emulator's draw order: for each
+    capture c, ``NORMALS`` standard normals into ``normals[c]`` then ``UNIFORMS`` uniforms on
+    [0, 1) into ``uniforms[c]``, from the run's generator (NumPy's own algorithms, so the
+    stream is the one ``Generator.standard_normal``/``random`` give)."""
+    for c in range(normals.shape[0]):
+        for j in range(NORMALS):
+            normals[c, j] = generator.standard_normal()
+        for j in range(UNIFORMS):
+            uniforms[c, j] = generator.random()
+
+
+@kernel
 def capture_row(c: EmulatorConstants, world_inverse: np.ndarray, backward: np.ndarray,
                 position: np.ndarray, quaternion: np.ndarray, normals: np.ndarray,
                 uniforms: np.ndarray, scheduled_drop: bool, scheduled_outlier: bool,
@@ -108,7 +123,9 @@ def capture_rows(c: EmulatorConstants, world_inverse: np.ndarray, backward: np.n
 
 
 def warm() -> None:
-    """Compile :func:`capture_rows` for the types ``MocapEmulator`` passes."""
+    """Compile :func:`capture_rows` and :func:`draw_captures` for the types ``MocapEmulator``
+    passes."""
+    draw_captures(np.random.default_rng(0), np.empty((1, NORMALS)), np.empty((1, UNIFORMS)))
     constants = EmulatorConstants(0.001, 0.002, 0.0, 0.0, 0.3)
     valid_attitudes(np.array([[0.0, 0.0, 0.0, 1.0]]))
     capture_rows(constants, constant_matrix(3), constant_matrix(4), np.zeros((1, 3)),
