@@ -62,3 +62,17 @@ def test_metrics_are_the_analysis_metrics_and_finite():
     # The controller holds its command at tick 0 (no odometry yet): no reference there.
     assert np.isnan(traces.reference[0, 0, 0]) and np.isfinite(traces.reference[1, 0, 0])
     assert traces.safe_ticks == 1
+
+
+@pytest.mark.parametrize("scenario", ["paper_fawg_hover", "paper_observers"])
+def test_the_chunk_size_of_the_compiled_tick_changes_nothing(scenario):
+    """The engine prepares the state-independent inputs (setpoints, fan speeds, lumped values,
+    every draw) per chunk of ticks: chunks of 7 ticks (mocap latency straddling every
+    boundary) give the same run bit for bit as chunks of 200."""
+    setup = setup_for(scenario, "ssmc", "scfo", {}, duration_s=0.5)
+    whole = run_batch(setup, [5, 6], progress_every=200)
+    calls = []
+    pieces = run_batch(setup, [5, 6], progress=calls.append, progress_every=7)
+    for name in FIELDS:
+        assert np.array_equal(getattr(whole, name), getattr(pieces, name), equal_nan=True), name
+    assert sum(calls) == int(pieces.ticks.sum()) and len(calls) == -(-100 // 7)

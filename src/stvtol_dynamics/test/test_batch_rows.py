@@ -206,3 +206,16 @@ def test_cached_derived_parameters_follow_scaled_copies(params):
     assert wider.wash_factor == pytest.approx(2.0 * original_wash, rel=1e-15)  # S_wet ∝ D
     assert params.scaled(air_density=0.0).wash_factor == 0.0  # vacuum: no slipstream
     assert wider == params.scaled(static_margin=2.0, propeller_diameter=0.5)  # fields only
+
+
+def test_imu_noise_drawn_for_a_chunk_is_the_noise_drawn_tick_by_tick() -> None:
+    """ImuModel.draw_noise(samples) (the batch engine's chunk) gives the gyro and accelerometer
+    noise that as many draw_noise() calls give, and leaves the generators in the same place."""
+    from stvtol_dynamics.imu import ImuModel, ImuNoise
+
+    chunk, ticks = ImuModel(ImuNoise(), [1, 2, 3]), ImuModel(ImuNoise(), [1, 2, 3])
+    gyro, accel = chunk.draw_noise(25)
+    for k in range(25):
+        g, a = ticks.draw_noise()
+        assert np.array_equal(gyro[k], g) and np.array_equal(accel[k], a)
+    assert np.array_equal(chunk.draw_noise()[0], ticks.draw_noise()[0])

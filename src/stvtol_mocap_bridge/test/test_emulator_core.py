@@ -131,3 +131,31 @@ def test_a_zero_nan_or_inf_true_attitude_is_refused(bad, seeds):
     emulator = MocapEmulator(EmulatorConfig(), seeds)
     with pytest.raises(ValueError, match="quaternion"):
         emulator.step(0, 0, POSITION, quaternion)
+
+
+def test_capture_draws_are_numpys_own_stream() -> None:
+    """The compiled draw gives, per capture, the 9 normals and 2 uniforms NumPy's Generator
+    gives for standard_normal(9) then random(2), and leaves the generator where NumPy would."""
+    from stvtol_mocap_bridge.kernels.emulator import draw_captures
+
+    compiled, reference = np.random.default_rng(11), np.random.default_rng(11)
+    normals, uniforms = np.empty((50, 9)), np.empty((50, 2))
+    draw_captures(compiled, normals, uniforms)
+    for c in range(50):
+        assert np.array_equal(normals[c], reference.standard_normal(9))
+        assert np.array_equal(uniforms[c], reference.random(2))
+    assert compiled.random() == reference.random()
+
+
+def test_a_chunk_of_captures_plans_what_captures_one_by_one_plan() -> None:
+    """plan_captures over a chunk (the batch engine's path) equals plan_capture per capture:
+    the same variates per row and the same dropout/outlier schedule."""
+    config = EmulatorConfig(dropout_windows_s=((0.02, 0.04),), outlier_times_s=(0.03, 0.06))
+    stamps = [i * 5_000_000 for i in range(20)]
+    chunk, single = MocapEmulator(config, [3, 4, 5]), MocapEmulator(config, [3, 4, 5])
+    normals, uniforms, drop, outlier = chunk.plan_captures(stamps)
+    for c, stamp in enumerate(stamps):
+        n, u, d, o = single.plan_capture(stamp)
+        assert np.array_equal(normals[c], n) and np.array_equal(uniforms[c], u)
+        assert (drop[c], outlier[c]) == (d, o)
+    assert drop.any() and outlier.sum() == 2
