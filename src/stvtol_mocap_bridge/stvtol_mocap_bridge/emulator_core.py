@@ -164,9 +164,17 @@ class MocapEmulator:
     def plan_capture(self, stamp_ns: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                    bool, bool]:
         """:meth:`plan_captures` of one capture: (B, 9) normals, (B, 2) uniforms, dropout
-        window, outlier due."""
-        normals, uniforms, drop, outlier = self.plan_captures([stamp_ns])
-        return normals[0], uniforms[0], bool(drop[0]), bool(outlier[0])
+        window, outlier due. The variates come from NumPy's own calls here (the same stream
+        as the compiled draw, tested; a call of that kernel costs ≈ 20 µs in argument
+        conversion, more than the two NumPy calls of one capture)."""
+        normals = np.empty((self.batch_size, NORMALS))
+        uniforms = np.empty((self.batch_size, UNIFORMS))
+        for row, generator in enumerate(self.generators):
+            generator.standard_normal(out=normals[row])
+            generator.random(out=uniforms[row])
+        self.captures += 1
+        drop, outlier = self._schedule([stamp_ns])
+        return normals, uniforms, bool(drop[0]), bool(outlier[0])
 
     def plan_captures(self, stamps_ns: Sequence[int]) -> tuple[
             NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
@@ -182,9 +190,16 @@ class MocapEmulator:
         for row, generator in enumerate(self.generators):
             draw_captures(generator, normals[row], uniforms[row])
         self.captures += count
+        drop, outlier = self._schedule(stamps_ns)
+        return (np.ascontiguousarray(normals.transpose(1, 0, 2)),
+                np.ascontiguousarray(uniforms.transpose(1, 0, 2)), drop, outlier)
+
+    def _schedule(self, stamps_ns: Sequence[int]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """(C,) whether a dropout window covers each capture and whether an outlier is due
+        (the first capture at or after each ``outlier_times_s`` entry)."""
         config = self.config
-        drop = np.zeros(count, dtype=np.bool_)
-        outlier = np.zeros(count, dtype=np.bool_)
+        drop = np.zeros(len(stamps_ns), dtype=np.bool_)
+        outlier = np.zeros(len(stamps_ns), dtype=np.bool_)
         times = config.outlier_times_s
         for c, stamp_ns in enumerate(stamps_ns):
             time_s = stamp_ns / NANOSECONDS_PER_SECOND
@@ -192,8 +207,7 @@ class MocapEmulator:
             while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
                 outlier[c] = True
                 self._next_outlier += 1
-        return (np.ascontiguousarray(normals.transpose(1, 0, 2)),
-                np.ascontiguousarray(uniforms.transpose(1, 0, 2)), drop, outlier)
+        return drop, outlier
 
     def _capture(
         self, tick: int, stamp_ns: int, position_ned: ArrayLike, quaternion_frd_ned: ArrayLike
