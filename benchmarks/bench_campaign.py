@@ -1,18 +1,18 @@
 #!/usr/bin/env python3
-"""Monte Carlo campaign speed (issue 9): run-ticks per second, single vs batch vs Dask.
+"""Monte Carlo campaign speed: run-ticks per second, single vs batch vs Dask.
 
 A run-tick is one 5 ms control tick of one run (plant at 1 kHz RK4, FAWG, mocap emulator +
 bridge estimator, SCFO, ESMC: the paper_fawg_hover graph as one batch loop). Prints:
 
 1. single run (batch of 1) and one batch of 50 in this process;
 2. a campaign of 100 seeds in shards of 50 on an embedded 2-worker LocalCluster (wall time
-   including the cluster's start), and the 100-seed × 90 s campaign time that rate implies;
-3. with ``--campaign``: the measured wall time of that 100-seed × 90 s FAWG campaign
-   (SSMC/SCFO, shards of 50; several minutes).
+   including the cluster's start; short runs, so the start dominates);
+3. without ``--quick``: the measured wall time of the 100-seed × 90 s FAWG campaign
+   (SSMC/SCFO, shards of 50, cluster start included).
 
 Not a test: nothing is asserted. On a shared machine the figures move by ±30 %.
 
-    .venv/bin/python benchmarks/bench_campaign.py [--quick] [--campaign]
+    .venv/bin/python benchmarks/bench_campaign.py [--quick]
 """
 
 from __future__ import annotations
@@ -67,8 +67,6 @@ def main() -> int:
     """Print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs")
-    parser.add_argument("--campaign", action="store_true",
-                        help="also time the full 100-seed × 90 s FAWG campaign")
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     seconds = 1.0 if args.quick else 3.0
@@ -83,11 +81,9 @@ def main() -> int:
     rate = ticks / wall
     print(f"   Dask, 2 workers:      {rate:8.0f} run-ticks/s (100 seeds in 2 shards of 50, "
           f"{wall:.1f} s wall incl. cluster start; {rate / single:.1f}× single)")
-    full_ticks = 100 * 90 * 200
-    print(f"   implied 100 seeds × 90 s FAWG campaign: {full_ticks / rate / 60:.1f} min")
-    if args.campaign:
+    if not args.quick:
         wall, ticks = campaign_wall(100, 90.0)
-        print(f"   measured 100 seeds × 90 s FAWG campaign: {wall / 60:.1f} min "
+        print(f"   100 seeds × 90 s FAWG campaign: {wall:.1f} s wall incl. cluster start "
               f"({ticks / wall:.0f} run-ticks/s)")
     return 0
 
