@@ -100,6 +100,16 @@ def _checked(sample: np.ndarray, limit: float, held: np.ndarray) -> None:
 
 
 @kernel
+def _add_checked(samples: np.ndarray, limit: float, held: np.ndarray,
+                 total: np.ndarray) -> None:
+    """:func:`_checked` on each row's sample (B, 3), then added into ``total`` (B, 3)."""
+    for b in range(samples.shape[0]):
+        _checked(samples[b], limit, held[b])
+        for j in range(3):
+            total[b, j] = total[b, j] + samples[b, j]
+
+
+@kernel
 def _pitch_of_matrix(m: tuple) -> float:
     """θ = atan2(−n_z, n_x) of the nose axis n = R e_x [rad] (``stvtol_common.frames``)."""
     return math.atan2(-m[6], m[0])
@@ -215,17 +225,18 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
         # 2. winds answer the tick's truth
         wind[:] = 0.0
         lumped_input[:] = 0.0
+        for b in range(batch):
+            q = normalised((ground_quaternion[b, 0], ground_quaternion[b, 1],
+                            ground_quaternion[b, 2], ground_quaternion[b, 3]))
+            for j in range(4):
+                quaternion[b, j] = q[j]
         if s.has_fawg:
             jet_wind_rows(jets, center_y, center_z, ground_position, fan_speeds[i], sample)
-            for b in range(batch):
-                _checked(sample[b], s.max_wind_speed, held[0, b])
-                for j in range(3):
-                    wind[b, j] = wind[b, j] + sample[b, j]
+            _add_checked(sample, s.max_wind_speed, held[0], wind)
         if s.has_dryden:
             for b in range(batch):
-                q = normalised((ground_quaternion[b, 0], ground_quaternion[b, 1],
-                                ground_quaternion[b, 2], ground_quaternion[b, 3]))
-                m = quaternion_to_matrix(q)
+                q = quaternion[b]
+                m = quaternion_to_matrix((q[0], q[1], q[2], q[3]))
                 vb = velocity_body[b]
                 for j in range(3):
                     sample[b, j] = m[3 * j] * vb[0] + m[3 * j + 1] * vb[1] + m[3 * j + 2] * vb[2]
@@ -233,24 +244,14 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
             dryden_inputs_rows(dryden, ground_position, sample, altitude, airspeed)
             dryden_step_rows(dryden, dryden_state, dryden_dt, altitude, airspeed,
                              dryden_normals[i], dryden_sigmas, turbulence, sample)
-            for b in range(batch):
-                _checked(sample[b], s.max_wind_speed, held[1, b])
-                for j in range(3):
-                    wind[b, j] = wind[b, j] + sample[b, j]
+            _add_checked(sample, s.max_wind_speed, held[1], wind)
         if s.has_lumped:
             for b in range(batch):
                 sample[b, 0] = 0.0
                 sample[b, 1] = lumped_values[i, b, 1]
                 sample[b, 2] = lumped_values[i, b, 0]
-                _checked(sample[b], s.max_lumped, held[2, b])
-                for j in range(3):
-                    lumped_input[b, j] = lumped_input[b, j] + sample[b, j]
-        # 3. mocap emulator → bridge → odometry
-        for b in range(batch):
-            q = normalised((ground_quaternion[b, 0], ground_quaternion[b, 1],
-                            ground_quaternion[b, 2], ground_quaternion[b, 3]))
-            for j in range(4):
-                quaternion[b, j] = q[j]
+            _add_checked(sample, s.max_lumped, held[2], lumped_input)
+        # 3. mocap emulator → bridge → odometry (the quaternion normalised above)
         if k % s.rate_divisor == 0:
             slot = (k // s.rate_divisor) % slots
             capture_rows(emulator, world_inverse, backward, ground_position, quaternion,
@@ -321,18 +322,16 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
                     estimated_disturbance[k, b, 1] = disturbance_msg[b, 0]
                     estimated_disturbance[k, b, 2] = disturbance_msg[b, 1]
         # 5. controller: the core steps on fresh odometry, else holds its last command
-        fresh_rows = 0
-        live = 0
+        # rows in step on freshness: the live rows (all rows once none is live)
+        fresh_rows, live, fresh_all = 0, 0, 0
         for b in range(batch):
             fresh = odom_have[b] and (t_ns - odom_stamp[b]) * 1e-9 <= s.odom_timeout_s
+            fresh_all += fresh
             if alive[b]:
                 live += 1
                 fresh_rows += fresh
         if live == 0:
-            for b in range(batch):
-                fresh = odom_have[b] and (t_ns - odom_stamp[b]) * 1e-9 <= s.odom_timeout_s
-                fresh_rows += fresh
-            live = batch
+            fresh_rows, live = fresh_all, batch
         if fresh_rows != 0 and fresh_rows != live:
             return OUT_OF_STEP, k
         if fresh_rows == live:

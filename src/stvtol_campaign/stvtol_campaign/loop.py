@@ -188,6 +188,8 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
                 else make_observer("leso", model, ObserverConfig(), (batch,)))
     observer.check(dt)  # raises for an unstable discretisation, as the node does
     observer_prefix, observer_states = observer.kernel_arguments()
+    # what the engine reads back for the messages: x̂ rows, horizontal, f(x̂), the lag term
+    z_rows, horizontal_rows, f_rows, _, _, _, _, lag_rows, _ = observer_states
     used_stamp = np.full(batch, -1, dtype=np.int64)
     core = FlightController(model, setup.controller, (batch,))
     core.reset(np.tile(np.asarray(setup.initial_setpoint)[[0, 2]], (batch, 1)), trim.pitch)
@@ -280,8 +282,8 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
             emulator._world_inverse, emulator._backward, capture_normals, capture_uniforms,
             capture_drop, capture_outlier, *pending, bridge._constants, bridge._world,
             bridge._forward, bridge.flags, bridge.state, bridge.counters, *odometry,
-            observer_prefix, observer_states, observer_states[0], observer_states[1],
-            observer_states[2], observer_states[7], used_stamp, law_prefix, law_states,
+            observer_prefix, observer_states, z_rows, horizontal_rows, f_rows, lag_rows,
+            used_stamp, law_prefix, law_states,
             finish_prefix, finish_states, core.previous_input.reshape(-1, 2),
             core.actuators.state.reshape(-1, 2), core.last_command, published, traces.truth,
             traces.reference, traces.estimate, traces.true_disturbance,
