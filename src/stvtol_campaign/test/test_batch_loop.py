@@ -76,3 +76,34 @@ def test_the_chunk_size_of_the_compiled_tick_changes_nothing(scenario):
     for name in FIELDS:
         assert np.array_equal(getattr(whole, name), getattr(pieces, name), equal_nan=True), name
     assert sum(calls) == int(pieces.ticks.sum()) and len(calls) == -(-100 // 7)
+
+
+def test_rows_whose_odometry_goes_stale_apart_are_refused_and_run_alone():
+    """Half the captures dropped: each row's odometry goes stale at its own ticks. The
+    compiled tick stops with RowsOutOfStepError naming the timing branch (the shard then
+    re-runs the seeds one by one), and each seed alone runs to its end."""
+    from dataclasses import replace
+
+    from stvtol_campaign.loop import RowsOutOfStepError
+
+    setup = setup_for("paper_observers", "ssmc", "scfo", {}, duration_s=3.0)
+    setup = replace(setup, emulator=replace(setup.emulator, dropout_probability=0.5),
+                    controller_odom_timeout_s=0.02)
+    with pytest.raises(RowsOutOfStepError, match="odometry freshness"):
+        run_batch(setup, [1, 2, 3, 4])
+    alone = run_batch(setup, [2])
+    assert alone.ticks[0] > 0 and alone.safe_ticks > 1
+
+
+def test_a_singular_input_matrix_raises_the_controllers_own_error():
+    """An ESMC whose invertibility floor no B can meet: the compiled tick stops and the error
+    is the controller's own (row, det B, cond B), as a node would report it."""
+    from dataclasses import replace
+
+    from stvtol_control.esmc import SingularInputMatrixError
+
+    setup = setup_for("paper_observers", "ssmc", "scfo", {}, duration_s=0.2)
+    controller = replace(setup.controller,
+                         esmc=replace(setup.controller.esmc, min_det=1e12))
+    with pytest.raises(SingularInputMatrixError, match="det B"):
+        run_batch(replace(setup, controller=controller), [1, 2])
