@@ -155,8 +155,9 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
     # traces (N, B, ·), written at the global tick
     truth: np.ndarray, reference: np.ndarray, estimate: np.ndarray,
     true_disturbance: np.ndarray, estimated_disturbance: np.ndarray, position: np.ndarray,
-    target: np.ndarray, command: np.ndarray, ticks: np.ndarray, safe_ticks: np.ndarray,
-    live_ticks: np.ndarray, check: np.ndarray,
+    target: np.ndarray, command: np.ndarray, attitude: np.ndarray, sliding_trace: np.ndarray,
+    ticks: np.ndarray,
+    safe_ticks: np.ndarray, live_ticks: np.ndarray, check: np.ndarray,
 ) -> tuple[int, int]:
     """Step ``count`` ticks from global tick ``first_tick``; returns (status, tick): DONE and
     the next tick, or the failure code and the tick it happened at (module docstring). Arrays
@@ -350,7 +351,7 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
                 in_position[b, 0], in_position[b, 1] = odom_position[b, 0], odom_position[b, 2]
                 in_velocity[b, 0], in_velocity[b, 1] = odom_velocity[b, 0], odom_velocity[b, 2]
                 in_pitch[b] = odom_pitch[b]
-                in_pitch_rate[b] = odom_rates[b, 1] if s.esmc else gyro[b, 1]
+                in_pitch_rate[b] = gyro[b, 1]  # each law uses the gyro's q or not
                 for j in range(4):
                     in_quaternion[b, j] = odom_quaternion[b, j] if s.lateral != LATERAL_NONE \
                         else 1.0
@@ -364,7 +365,7 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
                 else:
                     in_lateral[b, 0], in_lateral[b, 1] = 0.0, 0.0
                     in_lateral_setpoint[b] = 0.0
-            if not s.esmc:
+            if not s.has_observer:
                 estimate_msg[:] = 0.0
                 disturbance_msg[:] = 0.0
             controller_law_rows(*law_prefix, 1, setpoint, in_position, in_velocity, in_pitch,
@@ -406,6 +407,7 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
                     reference[k, b, 2] = _message_pitch(ref[b, 4])
                     reference[k, b, 3], reference[k, b, 4] = ref[b, 5], ref[b, 1]
                     reference[k, b, 5] = ref[b, 3]
+                    sliding_trace[k, b, 0], sliding_trace[k, b, 1] = sliding[b, 0], sliding[b, 1]
         else:
             for b in range(batch):
                 for j in range(4):
@@ -440,6 +442,7 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
                 target[k, b, j] = targets[i, j]
             for j in range(4):
                 command[k, b, j] = published[b, j]
+                attitude[k, b, j] = q[j]
             ticks[b] = k + 1
         rk4_rows(s.model, vehicle, state, applied, wind, lumped_input, s.dt, s.substeps, rate,
                  True, new_state)

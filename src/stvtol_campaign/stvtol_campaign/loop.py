@@ -110,6 +110,11 @@ class BatchTraces:
     reason: list[str | None]
     safe_ticks: int  # ticks whose command was the held one (all rows alike)
     outcome: list[Outcome | None] = field(default_factory=list)
+    #: (N, B, 4) the true attitude quaternion, body FRD → NED (x, y, z, w), normalised.
+    attitude: Array | None = None
+    #: (N, B, 2) the sliding variable s = λ∘e₁ + e₂ (θ, z) the controller's law computed
+    #: [rad/s, m/s], NaN where it held its command.
+    sliding: Array | None = None
 
 
 def _dummy(constants_type: type) -> tuple:
@@ -121,11 +126,16 @@ def _dummy(constants_type: type) -> tuple:
 
 def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None,
               progress: Callable[[int], None] | None = None,
-              progress_every: int = 200) -> BatchTraces:
+              progress_every: int = 200,
+              disturbance: Callable[[Array], Array] | None = None) -> BatchTraces:
     """Fly ``len(seeds)`` runs of ``setup`` together; ``n_ticks`` defaults to the full run.
 
     ``progress(run_ticks)`` is called every ``progress_every`` ticks with the run-ticks done
-    since the last call.
+    since the last call. ``disturbance(t)`` maps the tick times t [s] of a chunk, shape (n,),
+    to a deterministic lumped disturbance (d_q [rad/s²], d_w [m/s²]) per tick and row, shape
+    (n, B, 2), that the plant takes as a lumped input — added to the scenario's lumped Dryden
+    if it has one, through the same input check (e.g. known step, ramp or sine disturbances
+    for the observers' convergence).
     """
     seeds = [int(s) for s in seeds]
     batch = len(seeds)
@@ -205,7 +215,8 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
         estimated_disturbance=np.full((n, batch, 3), nan), position=np.full((n, batch, 3), nan),
         target=np.full((n, batch, 3), nan), command=np.full((n, batch, 4), nan),
         ticks=np.zeros(batch, dtype=np.int64), reason=[None] * batch, safe_ticks=0,
-        outcome=[None] * batch)
+        outcome=[None] * batch, attitude=np.full((n, batch, 4), nan),
+        sliding=np.full((n, batch, 2), nan))
     alive = np.ones(batch, dtype=np.bool_)
     stops = (np.zeros(batch, dtype=np.int64), np.zeros(batch), np.zeros(batch, dtype=np.int64),
              np.zeros((batch, 3)))
@@ -231,7 +242,8 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
         wall_x=float(wall.x) if wall is not None else 0.0,
         max_distance=float(limits.max_distance), max_tilt=float(limits.max_tilt_from_vertical),
         max_rate=float(limits.max_body_rate), has_fawg=fawg is not None,
-        has_dryden=dryden is not None, has_lumped=lumped is not None,
+        has_dryden=dryden is not None,
+        has_lumped=lumped is not None or disturbance is not None,
         has_observer=setup.observer is not None, rate_divisor=divisor, latency_ticks=latency)
     if fawg is not None:
         jets = fawg.flow.constants
@@ -266,6 +278,8 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
                 lumped_values[i] = lumped.value if k + i == 0 else lumped.step(dt)
             if dryden is not None:
                 dryden_normals[i] = dryden._draw()
+        if disturbance is not None:
+            lumped_values += np.broadcast_to(disturbance(ticks_ns / 1e9), lumped_values.shape)
         capture_normals = np.zeros((count, batch, 9))
         capture_uniforms = np.zeros((count, batch, 2))
         capture_drop = np.zeros(count, dtype=np.bool_)
@@ -288,7 +302,7 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
             core.actuators.state.reshape(-1, 2), core.last_command, published, traces.truth,
             traces.reference, traces.estimate, traces.true_disturbance,
             traces.estimated_disturbance, traces.position, traces.target, traces.command,
-            traces.ticks, safe_ticks, live_ticks, check)
+            traces.attitude, traces.sliding, traces.ticks, safe_ticks, live_ticks, check)
         if status == OUT_OF_STEP:
             raise RowsOutOfStepError("rows differ on odometry freshness")
         if status == ESTIMATE_NOT_FINITE:
