@@ -3,8 +3,8 @@
 
 Prints (not a test — nothing is asserted):
 
-1. the core closed loop (plant + SCFO + ESMC, no ROS) per tick [µs] and its real-time factor,
-   single run and a batch of 100 (per run);
+1. the core closed loop on the engine (paper_observers' graph, no ROS) per tick [µs] and its
+   real-time factor, single run and a batch of 100 (per run);
 2. the node graph in lockstep at 200 Hz, composed in one process and one process per node, each
    on rclpy's SingleThreadedExecutor and on its EventsExecutor — real-time factors;
 3. mocap-to-command latency p50/p99 [ms] in real-time mode (from the recorder's receive times:
@@ -31,7 +31,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -40,18 +39,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def core_closed_loop(batch: int, seconds: float) -> tuple[float, float]:
-    """(µs per tick per run, real-time factor of the whole batch) of the core loop."""
-    from stvtol_control.simulation import Scenario, run
-    from stvtol_dynamics.parameters import load_vehicle_parameters
+    """(µs per tick per run, real-time factor of the whole batch) of the closed loop on the
+    engine (``stvtol_campaign.loop.run_batch``): paper_observers' graph — plant, lumped
+    Dryden, mocap emulator and bridge, SCFO, ESMC — in the lockstep order, no ROS."""
+    from stvtol_campaign.loop import run_batch
+    from stvtol_campaign.planning import setup_for
 
-    params = load_vehicle_parameters()
-    scenario = Scenario(seeds=tuple(range(batch)), duration=seconds)
-    run(replace(scenario, duration=0.05), params)  # warm-up
+    setup = setup_for("paper_observers", "ssmc", "scfo", {}, duration_s=seconds)
+    run_batch(setup, [1], n_ticks=5)  # warm-up (imports, kernel caches)
     started = time.perf_counter()
-    run(scenario, params)
+    traces = run_batch(setup, list(range(1, batch + 1)))
     wall = time.perf_counter() - started
-    ticks = seconds / scenario.dt
-    return wall / ticks / batch * 1e6, seconds / wall
+    return wall / float(traces.ticks.sum()) * 1e6, seconds / wall
 
 
 def graph_rtf(composed: bool, executor_kind: str, seconds: float,
@@ -107,7 +106,8 @@ def main() -> int:
     args = parser.parse_args()
     seconds = 2.0 if args.quick else 5.0
 
-    print("1. core closed loop (PlantSimulator + SCFO + ESMC, no ROS), 200 Hz, 1 kHz RK4")
+    print("1. core closed loop on the engine (paper_observers: plant + lumped Dryden + mocap +"
+          " bridge + SCFO + ESMC, no ROS), 200 Hz, 1 kHz RK4")
     single_us, single_rtf = core_closed_loop(1, seconds)
     batch_us, batch_rtf = core_closed_loop(100, seconds / 5)
     print(f"   single run:   {single_us:8.0f} µs/tick   real-time factor {single_rtf:6.2f}")

@@ -10,7 +10,7 @@ from stvtol_campaign.metrics import METRICS, batch_metrics
 from stvtol_campaign.planning import setup_for
 
 FIELDS = ("truth", "reference", "estimate", "true_disturbance", "estimated_disturbance",
-          "position", "target", "command")
+          "position", "target", "command", "attitude", "sliding")
 
 
 def _assert_row_equals_single(batch, single, row):

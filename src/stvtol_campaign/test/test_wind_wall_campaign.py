@@ -66,3 +66,20 @@ def test_a_row_that_crosses_the_wall_is_reported_as_hit_the_wind_wall(scenario_f
     assert "2 runs in 1 configurations: 1 ok, 1 hit the wind wall." in report
     assert "| ok | hit the wind wall |" in report  # the per-configuration outcome tally
     assert "| 1 | hit the wind wall | plant: run stopped, hit the wind wall at t=" in report
+
+
+def test_a_turned_wall_stops_the_row_at_its_own_plane(scenario_file, tmp_path):
+    """The fan wall turned by 30°: its plane n·p = x cos 30° + y sin 30° = WALL_X is crossed
+    on the x axis at x = WALL_X / cos 30°, past the x where an unturned wall would stop it."""
+    data = yaml.safe_load(scenario_file.read_text())
+    data["nodes"]["fawg"]["wall_azimuth_deg"] = 30.0
+    turned = tmp_path / "wall_turned.yaml"
+    turned.write_text(yaml.safe_dump(data))
+    setup = setup_for(str(turned), "pid", "scfo", {}, DURATION_S)
+    assert (setup.limits.wall.x, setup.limits.wall.azimuth_deg) == (WALL_X, 30.0)
+    traces = run_batch(setup, [1])
+    assert traces.outcome == [Outcome.HIT_WIND_WALL]
+    assert "azimuth 30°" in traces.reason[0]
+    x = traces.truth[:traces.ticks[0], 0, 0]
+    plane_x = WALL_X / math.cos(math.radians(30.0))
+    assert np.all(x < plane_x) and x[-1] > WALL_X + 0.5 * (plane_x - WALL_X)

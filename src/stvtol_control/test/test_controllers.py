@@ -1,21 +1,16 @@
 """Controller cores: allocation/saturation, ESMC B check, PID matching rule, outer loop, prefilter,
-setpoints; and closed loops on the plant core (no ROS)."""
+setpoints. The closed loops run on the engine: src/stvtol_campaign/test/test_closed_loops.py."""
 
 import numpy as np
 import pytest
 
 from stvtol_control.allocation import ActuatorLimits, allocate, longitudinal_of
-from stvtol_control.controller import ControllerConfig
 from stvtol_control.esmc import ESMC, EsmcGains, SingularInputMatrixError, check_input_matrix
-from stvtol_control.lateral import roll_yaw_errors
 from stvtol_control.model import full_state
-from stvtol_control.observers import ObserverConfig
 from stvtol_control.pid import PidGains
 from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
 from stvtol_control.reference import SecondOrderPrefilter
 from stvtol_control.setpoints import Setpoint, load_waypoints
-from stvtol_control.simulation import MeasurementNoise, Scenario, run
-from stvtol_wind.lumped import LumpedDrydenParameters
 
 LIMITS = ActuatorLimits(np.radians(30.0), 0.05, 1.0)
 
@@ -126,108 +121,3 @@ def test_setpoints_and_waypoint_file(tmp_path):
     with pytest.raises(ValueError, match="not valid YAML"):
         path.write_text("waypoints: [")
         load_waypoints(path)
-
-
-# -- closed loops on the plant core ------------------------------------------------------------
-SEEDS = (21, 22)
-
-
-def fly(params, law, setpoint, duration, **kwargs):
-    # The recommended pairing: actuator-aware observer + ESMC linearised about u_a.
-    scenario = Scenario(seeds=SEEDS, duration=duration, controller=ControllerConfig(law=law),
-                        observers={"scfo": ("scfo", ObserverConfig(actuator_model=True))},
-                        setpoint=setpoint, **kwargs)
-    return run(scenario, params, params.scaled(mass=1.1))  # 10 % heavier than the model
-
-
-@pytest.fixture(scope="module")
-def esmc_sine(params):
-    return fly(params, "esmc", Setpoint(kind="sine", sine_axis="z", sine_amplitude=0.5,
-                                        sine_period=4.0), 6.0)
-
-
-def test_ssmc_tracks_the_sine_under_turbulence(esmc_sine):
-    r = esmc_sine
-    assert r.diverged is None
-    after = r.time >= 2.0
-    # Against the controller's reference (what it tracks): z RMSE < 2 cm, θ RMSE < 0.01 rad.
-    z_err = r.truth[after, :, 1] - r.reference[after, :, 1]
-    th_err = r.truth[after, :, 4] - r.reference[after, :, 4]
-    assert np.all(np.sqrt(np.mean(z_err**2, 0)) < 0.02)
-    assert np.all(np.sqrt(np.mean(th_err**2, 0)) < 0.01)
-    # Against the raw sine: bounded by the prefilter's lag |1 − H(jω)|·A/√2 plus 2 cm.
-    w, wr = 2 * np.pi / 4.0, 4.0
-    lag = abs(1 - wr**2 / (1j * w + wr) ** 2) * 0.5 / np.sqrt(2)
-    sp_err = r.truth[after, :, 1] - r.setpoint[after, :, 1]
-    assert np.all(np.sqrt(np.mean(sp_err**2, 0)) < lag + 0.02)
-
-
-def test_sliding_surface_is_reached_and_held(esmc_sine):
-    r = esmc_sine
-    after = r.time >= 1.0
-    eps = np.array(ControllerConfig().esmc.boundary)
-    inside = np.abs(r.sliding[after]) <= eps
-    # After 1 s the state stays in the boundary layer |s| ≤ ε ≥ 95 % of the time (channels θ, z).
-    assert np.all(inside.mean(axis=0) >= 0.95)
-
-
-def test_commands_respect_the_actuator_limits(esmc_sine, params):
-    c = esmc_sine.command
-    assert np.all(np.abs(c[..., :2]) <= params.servo_max_deflection + 1e-12)
-    assert np.all((c[..., 2:] >= 0.05) & (c[..., 2:] <= 1.0))
-
-
-def test_saturation_is_active_and_respected_on_a_large_step(params):
-    r = fly(params, "esmc", Setpoint(kind="step", step_to=(0.0, 0.0, -4.0), step_time=0.2), 2.0,
-            lumped=None)
-    assert r.diverged is None
-    unsat = r.unsaturated
-    assert np.any(unsat[..., 1] > 1.0)  # the climb asks for more than full throttle …
-    c = r.command
-    assert np.all(c[..., 2:] <= 1.0) and np.all(c[..., 2:] >= 0.05)  # … and never gets it
-    assert np.all(np.abs(c[..., :2]) <= params.servo_max_deflection + 1e-12)
-    assert np.all(r.truth[-1, :, 1] < -1.0)  # and it climbs
-
-
-@pytest.mark.parametrize("law", ["pid", "esmc"])
-def test_hover_from_upright_start_is_stable(params, law):
-    # The paper's start: θ = 90° (not the 87° trim), turbulence on, 4 s.
-    r = fly(params, law, Setpoint(), 4.0, start_upright=True)
-    assert r.diverged is None
-    last = r.time >= 3.0
-    position_error = np.hypot(r.truth[last, :, 0], r.truth[last, :, 1])
-    assert np.all(position_error < 0.1)  # within 10 cm of the hover point after 3 s
-    assert np.all(np.abs(r.truth[last, :, 5]) < 0.5)  # pitch rate bounded
-
-
-def test_pid_tracks_the_sine(params):
-    r = fly(params, "pid", Setpoint(kind="sine", sine_axis="z", sine_amplitude=0.5,
-                                    sine_period=4.0), 5.0)
-    assert r.diverged is None
-    after = r.time >= 2.0
-    z_err = r.truth[after, :, 1] - r.reference[after, :, 1]
-    assert np.all(np.sqrt(np.mean(z_err**2, 0)) < 0.08)  # no ẇ_r feed-forward in a PID
-
-
-def test_six_dof_roll_and_yaw_are_held(params):
-    scenario = Scenario(seeds=(0,), duration=2.0, model="6dof", initial_roll_yaw=(0.1, -0.1),
-                        controller=ControllerConfig(law="pid"), lumped=LumpedDrydenParameters(),
-                        observers={"scfo": ("scfo", ObserverConfig())},
-                        noise=MeasurementNoise())
-    r = run(scenario, params)
-    assert r.diverged is None
-    assert np.abs(r.truth[-1, 0, 1]) < 0.1  # altitude held
-    angles = roll_yaw_errors(r.quaternion[:, 0])
-    assert np.all(np.abs(angles[0]) > 0.09)  # started at (0.1, −0.1) rad
-    assert np.all(np.abs(angles[-1]) < 0.02)  # held near zero after 2 s, under turbulence
-
-
-@pytest.mark.parametrize("wind", [3.5, 6.0])
-def test_ssmc_holds_position_in_a_belly_wind(params, wind):
-    # Started at the wind trim (3.5 m/s: θ ≈ 56°, in the stall band of the trim curve; 6 m/s:
-    # θ ≈ 42°), mocap-grade noise, turbulence, mass ×1.1, 3 s.
-    r = fly(params, "esmc", Setpoint(), 3.0, wind=(-wind, 0.0, 0.0), start_at_wind_trim=True)
-    assert r.diverged is None
-    assert np.abs(r.truth[..., 0]).max() < 1.0 and np.abs(r.truth[..., 1]).max() < 0.2
-    late = r.time >= 1.5
-    assert np.all(np.degrees(r.truth[late, :, 4].std(axis=0)) < 3.0)  # no pitch oscillation

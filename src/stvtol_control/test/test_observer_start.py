@@ -1,5 +1,6 @@
-"""The observers start from the first measurement and the trim (no start transient), in the
-core and in the engine loop; written without specific aerodynamic numbers."""
+"""The observers start from the first measurement and the trim, in the core; written without
+specific aerodynamic numbers. That the closed loop then has no start transient is checked on the
+engine: src/stvtol_campaign/test/test_closed_loops.py."""
 
 from __future__ import annotations
 
@@ -7,19 +8,13 @@ import numpy as np
 import pytest
 
 from stvtol_control.allocation import longitudinal_of
-from stvtol_control.controller import ControllerConfig
 from stvtol_control.model import full_state
-from stvtol_control.observers import Observer, ObserverConfig, make_observer
-from stvtol_control.setpoints import Setpoint
-from stvtol_control.simulation import Scenario, run
+from stvtol_control.observers import ObserverConfig, make_observer
 from stvtol_dynamics import layout as L
 from stvtol_dynamics.simulator import PlantSimulator
 from stvtol_dynamics.trim import hover_trim
 
 DT = 0.005
-HOVER = (0.0, 0.0, -1.0)  # NED hover point 1 m up, as paper_fawg_hover
-#: The requirement: no start transient beyond 2 cm of altitude over the first seconds.
-START_TRANSIENT_LIMIT_M = 0.02
 
 
 @pytest.mark.parametrize("kind", ["scfo", "leso", "lesof"])
@@ -79,37 +74,9 @@ def test_explicit_reset_and_taking_over_an_estimate_count_as_started(model):
     assert not successor.started.any()
 
 
-def _start_transient(params, seeds=(1, 2, 3)):
-    """Max |z − z_hover| [m] per seed over the first 3 s: SSMC (SCFO-fed ESMC), still air,
-    mocap-level noise on, hovering 1 m up."""
-    scenario = Scenario(seeds=seeds, duration=3.0, controller=ControllerConfig(law="esmc"),
-                        observers={"scfo": ("scfo", ObserverConfig(actuator_model=True))},
-                        lumped=None, setpoint=Setpoint(position=HOVER))
-    result = run(scenario, params)
-    assert result.diverged is None
-    return np.abs(result.truth[..., L.LON_Z] - HOVER[2]).max(axis=0)
-
-
-def test_ssmc_has_no_start_transient_in_still_air_with_noise(params):
-    deviation = _start_transient(params)
-    assert np.all(deviation < START_TRANSIENT_LIMIT_M), deviation
-
-
-def test_the_old_start_from_a_fixed_guess_had_a_transient(params, monkeypatch):
-    """The same run with the observer started at the still-air hover point at the origin and
-    counted as started (the start before the fix): the first innovation is the whole 1 m of
-    altitude and the SSMC drops by decimetres — what the test above would catch."""
-
-    def origin_start(self: Observer) -> None:
-        self.reset(np.broadcast_to(self.model.hover_x1, self.batch_shape + (2,)))
-
-    monkeypatch.setattr(Observer, "wait_for_measurement", origin_start)
-    assert np.all(_start_transient(params, seeds=(1,)) > 5 * START_TRANSIENT_LIMIT_M)
-
-
 def test_a_start_on_a_wind_trim_is_a_converged_start(params, model):
     """Held on a wind trim, the observer starts with d̂ = the plant's true disturbance there
-    (what ``Scenario.start_at_wind_trim`` relies on: no extra start code in the loop)."""
+    (a start on a wind trim is a converged start: no extra start code in any loop)."""
     wind = np.array([-1.0, 0.0, 0.0])
     trim = hover_trim(params, wind)
     plant = PlantSimulator(params)

@@ -1,13 +1,12 @@
-"""Observer cores: SCFO ≡ LESO in the degenerate case, fal, NaN rows, batch = single,
-convergence on a known plant with step, ramp and sine disturbances."""
+"""Observer cores: SCFO ≡ LESO in the degenerate case, fal, NaN rows, batch = single. Their
+convergence on step, ramp and sine disturbances in the closed loop runs on the engine:
+src/stvtol_campaign/test/test_closed_loops.py."""
 
 import numpy as np
 import pytest
 
-from stvtol_control.controller import ControllerConfig
 from stvtol_control.gains import leso_gains
-from stvtol_control.observers import LESO, LESOF, SCFO, ObserverConfig, fal, make_observer
-from stvtol_control.simulation import MeasurementNoise, Scenario, run
+from stvtol_control.observers import LESO, SCFO, ObserverConfig, fal, make_observer
 
 DT = 0.005
 
@@ -79,59 +78,3 @@ def test_reset_starts_with_zero_disturbance_estimate(model):
     np.testing.assert_allclose(observer.disturbance, 0.0, atol=1e-12)
     with pytest.raises(ValueError, match="not one of"):
         make_observer("kalman", model, ObserverConfig())
-
-
-@pytest.fixture(scope="module")
-def known_plant_run(params):
-    """Noise-free closed loop (PID on the measurement) with injected disturbances: row 0 a
-    step (d_w 0.5 m/s², d_q 2 rad/s² at 0.5 s), row 1 a ramp (0.5 m/s³, 1 rad/s³), row 2 a
-    0.5 Hz sine (amplitudes 0.5 m/s², 2 rad/s²); all three observers on the same data."""
-
-    def injected(t):
-        out = np.zeros((3, 3))
-        out[0, 1:] = (0.5, 2.0) if t >= 0.5 else 0.0
-        out[1, 1:] = (0.5 * t, 1.0 * t)
-        out[2, 1:] = np.array([0.5, 2.0]) * np.sin(np.pi * t)
-        return out
-
-    scenario = Scenario(seeds=(0, 1, 2), duration=3.0, controller=ControllerConfig(law="pid"),
-                        observers={**{k: (k, ObserverConfig()) for k in ("scfo", "leso", "lesof")},
-                                   "scfo+a": ("scfo", ObserverConfig(actuator_model=True))},
-                        lumped=None, injected=injected, noise=MeasurementNoise(0, 0, 0, 0))
-    result = run(scenario, params)
-    assert result.diverged is None
-    return result
-
-
-def worst_error(result, name):
-    """max |d̂ − d| over the last second, shape (row, channel (d_q, d_w))."""
-    last = result.time >= 2.0
-    return np.abs(result.disturbance_estimates[name][last] - result.disturbance[last]).max(0)
-
-
-@pytest.mark.parametrize("name", ["scfo", "leso", "lesof", "scfo+a"])
-def test_every_observer_converges_on_step_ramp_and_sine(known_plant_run, name):
-    error = worst_error(known_plant_run, name)
-    # Stated bounds (ω_o = 20 rad/s, last second of 3 s): step within 0.05 rad/s² / 0.01 m/s²;
-    # ramp within 0.3 / 0.15 (a LESO keeps a steady lag ∝ ḋ/ω_o); sine within 75 % of the
-    # amplitude (0.5 Hz is a tenth of ω_o: magnitude and phase errors of the estimate).
-    assert error[0, 0] < 0.05 and error[0, 1] < 0.01
-    assert error[1, 0] < 0.3 and error[1, 1] < 0.15
-    assert error[2, 0] < 0.75 * 2.0 and error[2, 1] < 0.75 * 0.5
-
-
-def test_scfo_rate_state_removes_the_ramp_lag(known_plant_run):
-    scfo, leso = worst_error(known_plant_run, "scfo"), worst_error(known_plant_run, "leso")
-    # x̂₄ makes the SCFO exact for ramps (type 2 in the disturbance): bound 0.02 vs LESO's lag.
-    assert np.all(scfo[1] < 0.02)
-    assert np.all(scfo[1] < 0.2 * leso[1])
-
-
-@pytest.mark.parametrize("cls", [LESO, LESOF, SCFO])
-def test_estimated_states_converge_without_noise(known_plant_run, cls):
-    last = known_plant_run.time >= 2.0
-    x = known_plant_run.estimates[cls.kind][last]
-    truth = known_plant_run.truth[last]
-    # q̂ within 0.06 rad/s and ŵ within 0.02 m/s of the truth on all three disturbances.
-    assert np.abs(x[..., 2] - truth[..., 5]).max() < 0.06
-    assert np.abs(x[..., 3] - truth[..., 3]).max() < 0.02
