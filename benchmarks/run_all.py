@@ -46,9 +46,10 @@ def core_closed_loop(batch: int, seconds: float) -> tuple[float, float]:
     from stvtol_campaign.planning import setup_for
 
     setup = setup_for("paper_observers", "ssmc", "scfo", {}, duration_s=seconds)
-    run_batch(setup, [1], n_ticks=5)  # warm-up (imports, kernel caches)
+    seeds = list(range(1, batch + 1))
+    run_batch(setup, seeds, n_ticks=5)  # warm-up (imports, kernel caches, first calls)
     started = time.perf_counter()
-    traces = run_batch(setup, list(range(1, batch + 1)))
+    traces = run_batch(setup, seeds)
     wall = time.perf_counter() - started
     return wall / float(traces.ticks.sum()) * 1e6, seconds / wall
 
