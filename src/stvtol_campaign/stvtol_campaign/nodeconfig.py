@@ -179,6 +179,9 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
     setpoint = v["setpoint"]
     if controller["law"] == "esmc" and observer is None:
         raise BatchSetupError("law esmc needs an observer node")
+    if controller["law"] == "pid" and controller["pid_vertical_rate"] == "observer" \
+            and observer is None:
+        raise BatchSetupError("law pid with pid_vertical_rate observer needs an observer node")
     if not controller["wait_for_setpoint"]:
         raise BatchSetupError("the batch loop needs controller wait_for_setpoint (lockstep)")
     dt = round(1e9 / rate) / 1e9
@@ -211,7 +214,9 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
         esmc=EsmcGains((c["lambda_pitch"], c["lambda_altitude"]),
                        (c["switching_pitch"], c["switching_altitude"]),
                        (c["boundary_pitch"], c["boundary_altitude"]),
-                       decoupling=c["decoupling"]),
+                       decoupling=c["decoupling"], integral_ratio=c["integral_ratio"],
+                       disturbance_ratio=c["disturbance_ratio"],
+                       pitch_rate=c["esmc_pitch_rate"]),
         position=PositionLoopGains.from_bandwidth(c["position_bandwidth"],
                                                   np.radians(c["tilt_limit_deg"]),
                                                   model_params.gravity),
@@ -219,7 +224,9 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
         limits=ActuatorLimits(model_params.servo_max_deflection, c["min_throttle"]),
         position_prefilter_omega=c["position_prefilter_omega"],
         pitch_prefilter_omega=c["pitch_prefilter_omega"],
-        actuator_model=c["actuator_model"], **lateral_options)
+        actuator_model=c["actuator_model"], actuator_lead_time=c["actuator_lead_time"],
+        thrust_feedforward=c["thrust_feedforward"], pid_vertical_rate=c["pid_vertical_rate"],
+        **lateral_options)
     times, points, interpolation = (), (), "linear"
     if setpoint["kind"] == "waypoints":
         times, points, interpolation = load_waypoints(setpoint["waypoint_file"])

@@ -16,6 +16,13 @@ controller:
     lateral_omega: 8.0
     decoupling: diagonal    # ESMC inverts diag(B); full = B⁻¹ of docs/design.md §8
     actuator_model: true
+    # loop shaping of both laws (docs/design.md §8; docs/envelope.md: the margins they buy)
+    actuator_lead_time: 0.01     # [s] τ_f the modelled actuators are led to; 0 = off
+    thrust_feedforward: true     # shared x loop tilts against the throttle's horizontal push
+    integral_ratio: 0.15         # PID: integral pole r_i·λ
+    disturbance_ratio: 0.25      # ESMC: d̂'s external part low-passed at r_d·λ (0 = raw)
+    esmc_pitch_rate: measured    # measured (gyro) | estimate (q̂, the study's law)
+    pid_vertical_rate: observer  # observer (ŵ) | odometry (the bridge's w)
     min_throttle: 0.05
     initial_setpoint: [0.0, 0.0, 0.0]
     control_rate_hz: 200.0

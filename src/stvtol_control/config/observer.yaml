@@ -3,7 +3,7 @@ observer:
   ros__parameters:
     use_sim_time: true
     kind: scfo              # scfo | leso | lesof (runtime switchable)
-    omega_o: 20.0           # [rad/s] bandwidth of every observer (fair-comparison protocol)
+    omega_o: 30.0           # [rad/s] bandwidth of every observer (fair-comparison protocol)
     fal_delta_pitch: 0.02   # [rad] LESOF δ_f = 10× mocap pitch noise std
     fal_delta_altitude: 0.01  # [m] LESOF δ_f = 10× mocap position noise std
     use_jacobians: true

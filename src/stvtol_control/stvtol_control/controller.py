@@ -69,12 +69,27 @@ class ControllerConfig:
     pitch_prefilter_omega: float = 15.0  # [rad/s]
     #: ESMC linearises about the modelled actuator state (True) or the last command (False).
     actuator_model: bool = True
+    #: τ_f [s]: both laws lead each actuator's command so that the modelled actuator moves as a
+    #: first-order lag of τ_f (docs/design.md §8); 0: off. Needs the actuator model.
+    actuator_lead_time: float = 0.01
+    #: Thrust-vector feed-forward in the shared horizontal loop (docs/design.md §8).
+    thrust_feedforward: bool = True
+    #: The w in the PID's altitude derivative: "observer" (the observer's ŵ) or "odometry"
+    #: (the bridge's filtered mocap velocity).
+    pid_vertical_rate: str = "observer"
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:
             raise ValueError(f"control law '{self.law}' is not one of {list(CONTROL_LAWS)}")
         if not self.dt > 0.0:
             raise ValueError(f"controller period {self.dt} s must be > 0")
+        if not (np.isfinite(self.actuator_lead_time) and self.actuator_lead_time >= 0.0):
+            raise ValueError(f"actuator lead time {self.actuator_lead_time} s must be ≥ 0")
+        if self.pid_vertical_rate not in ("observer", "odometry"):
+            raise ValueError(f"PID vertical rate '{self.pid_vertical_rate}' is not observer or "
+                             "odometry")
+        if self.actuator_lead_time > 0.0 and not self.actuator_model:
+            raise ValueError("the actuator lead needs the actuator model (actuator_model: true)")
 
     @property
     def pid_gains(self) -> PidGains:
@@ -124,6 +139,15 @@ class ControllerOutput:
     pitch_command: Array | None = None
 
 
+def actuator_lead(tau_actuator: float, tau_target: float, dt: float) -> float:
+    """g = (1 − e^(−Δt/τ_f)) / (1 − e^(−Δt/τ_a)): the command u = u_a + g (u_law − u_a)
+    moves the first-order actuator model x ← u + (x − u) e^(−Δt/τ_a) by what a lag of τ_f
+    would (docs/design.md §8). 1 (off) when τ_f = 0, or τ_a = 0 (an ideal actuator)."""
+    if tau_target <= 0.0 or tau_actuator <= 0.0:
+        return 1.0
+    return (1.0 - np.exp(-dt / tau_target)) / (1.0 - np.exp(-dt / tau_actuator))
+
+
 class FlightController:
     """Batch controller; see the module docstring."""
 
@@ -163,6 +187,9 @@ class FlightController:
         self.last_command = np.broadcast_to(
             np.array([trim.deflection, trim.deflection, trim.throttle, trim.throttle]),
             self.batch_shape + (4,)).copy()
+        #: (d_q, d_w) of the ESMC's disturbance low-pass and the throttle washout σ̄.
+        self.shaping = np.zeros(self.batch_shape + (3,))
+        self.shaping[..., 2] = trim.throttle
 
     def reset(self, position: ArrayLike, pitch: ArrayLike,
               command: ArrayLike | None = None, tilt: ArrayLike = 0.0) -> None:
@@ -184,6 +211,8 @@ class FlightController:
             self.previous_input = np.stack([0.5 * (c[..., 0] + c[..., 1]),
                                             0.5 * (c[..., 2] + c[..., 3])], axis=-1)
         self.actuators.reset(self.previous_input)
+        self.shaping = np.zeros(shape + (3,))
+        self.shaping[..., 2] = self.previous_input[..., 1]
 
     def set_law(self, law: str, inputs: ControllerInputs | None = None) -> None:
         """Switch the inner law; to PID bumplessly (∫e chosen to continue the last command)."""
@@ -228,9 +257,21 @@ class FlightController:
     def _constants(self) -> ControllerConstants:
         if not hasattr(self, "_constants_cache"):
             hover = self._hover_gain()
+            config = self.config
+            params = self.model.params
+            dt = float(config.dt)
+            lead = [actuator_lead(tau, config.actuator_lead_time, dt)
+                    for tau in (params.servo_time_constant, params.motor_time_constant)]
+            omega_d = config.esmc.disturbance_ratio * np.asarray(config.esmc.lam, float)
+            decay = np.exp(-omega_d * dt) if config.esmc.disturbance_ratio > 0.0 \
+                else np.zeros(2)
+            omega_x = config.position.k_i ** (1.0 / 3.0) if config.position.k_i > 0 else 0.0
             self._constants_cache = ControllerConstants(
-                float(self.config.dt), float(hover[0]), float(hover[1]),
-                int(self.lateral_position.gains.enabled))
+                dt, float(hover[0]), float(hover[1]),
+                int(self.lateral_position.gains.enabled), float(lead[0]), float(lead[1]),
+                float(decay[0]), float(decay[1]), int(config.esmc.pitch_rate == "measured"),
+                int(config.thrust_feedforward), float(np.exp(-omega_x * dt)),
+                int(config.pid_vertical_rate == "observer"))
         return self._constants_cache
 
     def kernel_arguments(self) -> tuple[tuple, tuple, tuple, tuple]:
@@ -253,6 +294,7 @@ class FlightController:
         yaw_filter = self.yaw_filter
         yaw_filter.state = own_state(yaw_filter.state, shape + (2,))
         self.lateral.integral = own_state(self.lateral.integral, shape + (2,))
+        self.shaping = own_state(self.shaping, shape + (3,))
         loop = self.lateral_position.loop
         loop.integral = own_state(loop.integral, shape)
         law_prefix = (self.model.constants, self.esmc.constants, pid.constants,
@@ -263,7 +305,8 @@ class FlightController:
             pitch_filter._gamma_rows, pitch_filter._omega_rows, pitch_filter.state.reshape(-1, 2),
             self.position_loop.integral.reshape(-1), pid.integral.reshape(-1, 2),
             pid._last_saturated.reshape(-1, 2), pid._last_direction.reshape(-1, 2),
-            self.previous_input.reshape(-1, 2), self.actuators.state.reshape(-1, 2))
+            self.previous_input.reshape(-1, 2), self.actuators.state.reshape(-1, 2),
+            self.shaping.reshape(-1, 3))
         finish_prefix = (self.lateral.constants, loop.constants, self.config.limits.constants,
                          self.actuators.constants, k, law)
         finish_states = (
@@ -285,6 +328,9 @@ class FlightController:
         esmc = self.law == "esmc"
         if esmc and (inputs.estimate is None or inputs.disturbance is None):
             raise ValueError("ESMC needs the observer estimate and disturbance")
+        if not esmc and self.config.pid_vertical_rate == "observer" and inputs.estimate is None:
+            raise ValueError("the PID's altitude derivative needs the observer estimate "
+                             "(pid_vertical_rate: observer)")
         flag = int(integrate)
         law_prefix, law_states, finish_prefix, finish_states = self.kernel_arguments()
         u_lon = np.empty(shape + (2,))
@@ -296,7 +342,7 @@ class FlightController:
             *law_prefix, flag, as_rows(inputs.setpoint, shape, 2),
             as_rows(inputs.position, shape, 2), as_rows(inputs.velocity, shape, 2),
             as_column(inputs.pitch, shape), as_column(inputs.pitch_rate, shape),
-            as_rows(inputs.estimate if esmc else 0.0, shape, 4),
+            as_rows(inputs.estimate if inputs.estimate is not None else 0.0, shape, 4),
             as_rows(inputs.disturbance if esmc else 0.0, shape, 2), *law_states,
             int(pitch_command is not None), theta_d.reshape(-1), u_lon.reshape(-1, 2),
             sliding.reshape(-1, 2), reference.reshape(-1, 6), check.reshape(-1, 2))

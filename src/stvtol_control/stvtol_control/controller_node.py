@@ -110,6 +110,21 @@ PARAMETERS = (
               choices=("diagonal", "full"), read_only=True),
     ParamSpec("actuator_model", True, "ESMC: linearise about the modelled actuator state (pair "
               "with the observer's actuator_model).", read_only=True),
+    ParamSpec("actuator_lead_time", 0.01, "Both laws: lead each command so that the modelled "
+              "actuator responds as a first-order lag of this time constant [s]; 0 = off "
+              "(docs/design.md §8).", 0.0, 0.2, read_only=True),
+    ParamSpec("thrust_feedforward", True, "Shared horizontal loop: tilt against the horizontal "
+              "acceleration a throttle change makes (docs/design.md §8).", read_only=True),
+    ParamSpec("integral_ratio", 0.15, "PID: integral pole at r_i·λ per channel.", 0.01, 1.0,
+              read_only=True),
+    ParamSpec("disturbance_ratio", 0.25, "ESMC: d̂'s external part through a low-pass at r_d·λ "
+              "per channel; 0 = raw, as the study states the law.", 0.0, 1.0, read_only=True),
+    ParamSpec("esmc_pitch_rate", "measured", "ESMC's q: measured (the gyro) or estimate (the "
+              "observer's q̂, as the study states the law).", choices=("measured", "estimate"),
+              read_only=True),
+    ParamSpec("pid_vertical_rate", "observer", "PID's altitude derivative: observer (ŵ, needs "
+              "the observer) or odometry (the bridge's filtered w).",
+              choices=("observer", "odometry"), read_only=True),
     ParamSpec("min_throttle", 0.05, "Idle throttle: the allocation never commands less.", 0.0,
               0.5, read_only=True),
     ParamSpec("initial_setpoint", [0.0, 0.0, 0.0], "Target (NED m) until a setpoint arrives.",
@@ -153,7 +168,9 @@ class ControllerNode(StvtolNode):
             esmc=EsmcGains((cfg["lambda_pitch"], cfg["lambda_altitude"]),
                            (cfg["switching_pitch"], cfg["switching_altitude"]),
                            (cfg["boundary_pitch"], cfg["boundary_altitude"]),
-                           decoupling=cfg["decoupling"]),
+                           decoupling=cfg["decoupling"], integral_ratio=cfg["integral_ratio"],
+                           disturbance_ratio=cfg["disturbance_ratio"],
+                           pitch_rate=cfg["esmc_pitch_rate"]),
             position=PositionLoopGains.from_bandwidth(cfg["position_bandwidth"],
                                                       np.radians(cfg["tilt_limit_deg"]),
                                                       params.gravity),
@@ -165,7 +182,9 @@ class ControllerNode(StvtolNode):
             limits=ActuatorLimits(params.servo_max_deflection, cfg["min_throttle"]),
             position_prefilter_omega=cfg["position_prefilter_omega"],
             pitch_prefilter_omega=cfg["pitch_prefilter_omega"],
-            actuator_model=cfg["actuator_model"])
+            actuator_model=cfg["actuator_model"], actuator_lead_time=cfg["actuator_lead_time"],
+            thrust_feedforward=cfg["thrust_feedforward"],
+            pid_vertical_rate=cfg["pid_vertical_rate"])
         self.core = FlightController(self.model, self.core_config)
         self.six_dof = cfg["model"] == "6dof"
         self.setpoint = np.array(cfg["initial_setpoint"], dtype=float)
@@ -208,10 +227,16 @@ class ControllerNode(StvtolNode):
 
     # -- parameters ------------------------------------------------------------------------
     def _check_change(self, proposed: Mapping[str, Any]) -> str | None:
-        if proposed.get("law") == "esmc" and self.core.law != "esmc":
+        law = proposed.get("law")
+        if law is not None and law != self.core.law and law in self._observer_laws():
             if self.count_publishers("/stvtol/observer/state") == 0:
-                return "law 'esmc' needs an observer: /stvtol/observer/state has no publisher"
+                return f"law '{law}' needs an observer: /stvtol/observer/state has no publisher"
         return None
+
+    def _observer_laws(self) -> tuple[str, ...]:
+        """The laws that read the observer's estimate in this configuration."""
+        return ("esmc", "pid") if self.core_config.pid_vertical_rate == "observer" \
+            else ("esmc",)
 
     def _apply_change(self, parameters: Sequence[Any]) -> None:
         for p in parameters:
@@ -228,7 +253,14 @@ class ControllerNode(StvtolNode):
                                   throttle_duration_sec=LOG_THROTTLE_S)
 
     def _required(self) -> tuple[str, ...]:
-        streams = ("state", "disturbance") if self.core.law == "esmc" else ("imu",)
+        esmc = self.core.law == "esmc"
+        streams: tuple[str, ...] = ()
+        if self.core.law in self._observer_laws():
+            streams += ("state",)
+        if esmc:
+            streams += ("disturbance",)
+        if not esmc or self.core_config.esmc.pitch_rate == "measured":
+            streams += ("imu",)  # the gyro's q
         if self.six_dof and "imu" not in streams:
             streams += ("imu",)  # the roll/yaw hold's gyro p, r for this tick
         if self.config["lockstep"] and self.config["wait_for_setpoint"]:
@@ -342,13 +374,17 @@ class ControllerNode(StvtolNode):
                     gyro = np.array([w.x, w.y, w.z], dtype=float)
                     if not np.all(np.isfinite(gyro)):
                         raise ValueError(f"gyro rates are not finite: {gyro.tolist()}")
-                if self.core.law == "esmc":
+                required = self._required()
+                if "state" in required:
                     estimate, _ = estimate_from_state(slot["state"])
+                    if not np.all(np.isfinite(estimate)):
+                        raise ValueError("observer estimate is not finite")
+                if "disturbance" in required:
                     a = slot["disturbance"].accel
                     disturbance = np.array([a.angular.y, a.linear.z])
-                    if not (np.all(np.isfinite(estimate)) and np.all(np.isfinite(disturbance))):
+                    if not np.all(np.isfinite(disturbance)):
                         raise ValueError("observer estimate is not finite")
-                else:
+                if "imu" in required:
                     gyro_q = float(slot["imu"].angular_velocity.y)
                     if not np.isfinite(gyro_q):
                         raise ValueError("gyro rate is not finite")

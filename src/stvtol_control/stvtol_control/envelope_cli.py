@@ -41,8 +41,9 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--pm", type=float, default=45.0, help="required phase margin [deg]")
     parser.add_argument("--latency-ticks", type=int, default=1,
                         help="mocap emulator latency [ticks of 5 ms]")
-    parser.add_argument("--esmc-pitch-rate", choices=("odometry", "gyro"), default="odometry",
-                        help="the q given to the ESMC (the controller node's wiring: odometry)")
+    parser.add_argument("--study-law", action="store_true",
+                        help="the study's laws as published (LoopSettings.study_law) instead of "
+                             "the node defaults")
     parser.add_argument("--vehicle-file", default=None, help="vehicle YAML (default: packaged)")
     parser.add_argument("--out", type=Path, default=Path("docs/envelope"))
     parser.add_argument("--embed", type=Path, default=None,
@@ -71,11 +72,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     errors)."""
     args = parse(argv)
     params = load_vehicle_parameters(args.vehicle_file)
+    loop = LoopSettings.study_law() if args.study_law else LoopSettings()
     settings = EnvelopeSettings(
         wind_max=args.wind_max, step=args.step, laws=tuple(args.laws),
         standard_max_wind=args.standard_max_wind, gm_required_db=args.gm,
-        pm_required_deg=args.pm, loop=replace(LoopSettings(), latency_ticks=args.latency_ticks,
-                                                esmc_pitch_rate=args.esmc_pitch_rate))
+        pm_required_deg=args.pm, loop=replace(loop, latency_ticks=args.latency_ticks))
     start = time.perf_counter()
     cpu_start = time.process_time()
     bars: list[tqdm] = []
@@ -92,8 +93,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     header = [f"## Hover envelope, belly wind 0–{args.wind_max:g} m/s in {args.step:g} m/s steps",
               "", f"Computed {stamp} on {machine} in {elapsed:.0f} s ({cpu:.0f} s CPU) by "
               f"`stvtol-envelope --wind-max {args.wind_max:g} --step {args.step:g} --laws "
-              f"{' '.join(args.laws)}`; mocap latency {args.latency_ticks} tick(s), ESMC's q from "
-              f"the {args.esmc_pitch_rate}."
+              f"{' '.join(args.laws)}{' --study-law' if args.study_law else ''}`; mocap "
+              f"latency {args.latency_ticks} tick(s); "
+              + ("the study's laws." if args.study_law else "the node defaults.")
               + (f" {args.note}" if args.note else "")]
     write(envelope, args.out, header)
     if args.embed is not None:

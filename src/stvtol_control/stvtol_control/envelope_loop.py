@@ -68,20 +68,27 @@ class LoopSettings:
     dt: float = 0.005
     substeps: int = 5
     latency_ticks: int = 1
-    observer_omega: float = 20.0
+    observer_omega: float = 30.0
     observer_actuator_model: bool = True
     esmc: EsmcGains = field(default_factory=EsmcGains)
     position: PositionLoopGains = field(default_factory=PositionLoopGains)
     min_throttle: float = 0.05
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
-    #: The q the ESMC is given: "odometry" (the bridge's attitude-filter rate, as the
-    #: controller node and ``stvtol_campaign.loop`` wire it) or "gyro" (the PID always gets the
-    #: gyro).
-    esmc_pitch_rate: str = "odometry"
+    #: τ_f [s] of both laws' actuator lead (0: off), the thrust-vector feed-forward and the
+    #: PID's altitude-rate source (``ControllerConfig``).
+    actuator_lead_time: float = 0.01
+    thrust_feedforward: bool = True
+    pid_vertical_rate: str = "observer"
 
-    def __post_init__(self) -> None:
-        if self.esmc_pitch_rate not in ("odometry", "gyro"):
-            raise ValueError(f"esmc_pitch_rate '{self.esmc_pitch_rate}' is not odometry or gyro")
+    @classmethod
+    def study_law(cls) -> LoopSettings:
+        """The laws as the study states them, without the loop-shaping rules of
+        docs/design.md §8: ESMC on x̂ with d̂ compensated raw, PID on the measured rates with
+        its integral pole at λ/4, no actuator lead, no thrust-vector feed-forward, ω_o = 20."""
+        return cls(observer_omega=20.0, actuator_lead_time=0.0, thrust_feedforward=False,
+                   pid_vertical_rate="odometry",
+                   esmc=EsmcGains(integral_ratio=0.25, disturbance_ratio=0.0,
+                                  pitch_rate="estimate"))
 
     def controller_config(self, params: VehicleParameters) -> ControllerConfig:
         """The controller node's core configuration (``controller_node``)."""
@@ -89,7 +96,10 @@ class LoopSettings:
             law=self.law, dt=self.dt, esmc=self.esmc,
             position=PositionLoopGains(self.position.k_x, self.position.k_u, self.position.k_i,
                                        self.position.tilt_limit, params.gravity),
-            limits=ActuatorLimits(params.servo_max_deflection, self.min_throttle))
+            limits=ActuatorLimits(params.servo_max_deflection, self.min_throttle),
+            actuator_lead_time=self.actuator_lead_time,
+            thrust_feedforward=self.thrust_feedforward,
+            pid_vertical_rate=self.pid_vertical_rate)
 
     def observer_config(self) -> ObserverConfig:
         """The observer node's configuration."""
@@ -144,6 +154,9 @@ class GraphLoop:
         self.controller.reset(start[:, [L.LON_X, L.LON_Z]], start[:, L.LON_PITCH],
                               command=commands,
                               tilt=nominal_trim.pitch - start[:, L.LON_PITCH])
+        # the ESMC's disturbance low-pass holds the converged external disturbance
+        self.controller.shaping[:, 0] = d[..., L.D_Q]
+        self.controller.shaping[:, 1] = d[..., L.D_W]
         self.setpoint = start[:, [L.LON_X, L.LON_Z]].copy()
         if self.controller.law == "pid":
             # The PID's integrators take the trim over bumplessly (the controller's own
@@ -191,12 +204,9 @@ class GraphLoop:
         esmc = self.controller.law == "esmc"
         inputs = ControllerInputs(
             setpoint=self.setpoint, position=position[:, [0, 2]], velocity=velocity[:, [0, 2]],
-            # q for the ESMC from the odometry or the gyro (``esmc_pitch_rate``), the gyro's for
-            # the PID, as the controller node wires them.
-            pitch=pitch,
-            pitch_rate=rates[:, 1] if esmc and self.settings.esmc_pitch_rate == "odometry"
-            else gyro_q,
-            estimate=x_hat if esmc else None,
+            # both laws get the gyro's q and the observer's estimate, as the controller node
+            # wires them (each law uses what its configuration says)
+            pitch=pitch, pitch_rate=gyro_q, estimate=x_hat,
             disturbance=d_hat if esmc else None)
         output = self.controller.step(
             inputs, pitch_command=None if self.closed else self.break_value[:, 2].copy())

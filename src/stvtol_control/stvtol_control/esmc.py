@@ -51,6 +51,14 @@ class EsmcGains:
     #: (slipstream on the wing) is wrong in a belly wind, and inverting it destabilises the
     #: 5–6 m/s hover (README, "Decisions").
     decoupling: str = "diagonal"
+    #: r_d: the ESMC compensates the external part of d̂ through a first-order low-pass at
+    #: r_d·λ per channel (docs/design.md §8); 0: raw, as the study states the law.
+    disturbance_ratio: float = 0.25
+    #: r_i: the PID's integral pole at r_i·λ per channel (the bandwidth-matching rule).
+    integral_ratio: float = 0.15
+    #: The q in the ESMC's e₂ and model: "measured" (the gyro) or "estimate" (the observer's q̂,
+    #: the study's law).
+    pitch_rate: str = "measured"
 
     def __post_init__(self) -> None:
         for name in ("lam", "switching", "boundary"):
@@ -65,6 +73,12 @@ class EsmcGains:
             raise ValueError(f"ESMC boundary layer {list(self.boundary)} must be > 0")
         if self.decoupling not in ("full", "diagonal"):
             raise ValueError(f"ESMC decoupling '{self.decoupling}' is not full or diagonal")
+        if not (np.isfinite(self.integral_ratio) and 0.0 < self.integral_ratio <= 1.0):
+            raise ValueError(f"integral ratio {self.integral_ratio} must be in (0, 1]")
+        if not (np.isfinite(self.disturbance_ratio) and 0.0 <= self.disturbance_ratio <= 1.0):
+            raise ValueError(f"disturbance ratio {self.disturbance_ratio} must be in [0, 1]")
+        if self.pitch_rate not in ("estimate", "measured"):
+            raise ValueError(f"ESMC pitch rate '{self.pitch_rate}' is not estimate or measured")
 
     @property
     def reaching_rate(self) -> NDArray[np.float64]:

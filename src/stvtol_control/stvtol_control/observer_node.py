@@ -52,7 +52,7 @@ LOG_THROTTLE_S = 2.0
 PARAMETERS = (
     ParamSpec("kind", "scfo", "Observer: scfo, leso or lesof (switchable at runtime; the new "
               "observer takes over the estimate).", choices=OBSERVER_KINDS),
-    ParamSpec("omega_o", 20.0, "Observer bandwidth ω_o [rad/s]; refused when the discrete "
+    ParamSpec("omega_o", 30.0, "Observer bandwidth ω_o [rad/s]; refused when the discrete "
               "observer would be unstable.", 0.1, 2000.0),
     ParamSpec("fal_delta_pitch", 0.02, "LESOF δ_f of the θ channel [rad].", 1e-5, 10.0),
     ParamSpec("fal_delta_altitude", 0.01, "LESOF δ_f of the z channel [m].", 1e-5, 10.0),

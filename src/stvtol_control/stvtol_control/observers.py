@@ -77,7 +77,7 @@ class ObserverConfig:
     """Settings shared by all observers. ``fal_delta`` is LESOF's δ_f per channel (θ [rad],
     z [m]); ``use_jacobians``/``use_rate_state`` are the SCFO ablation switches."""
 
-    omega: float = 20.0
+    omega: float = 30.0
     dt: float = 0.005
     fal_delta: tuple[float, float] = (0.02, 0.01)
     use_jacobians: bool = True

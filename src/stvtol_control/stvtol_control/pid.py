@@ -11,8 +11,9 @@ kick. Anti-windup: the integrator stops while the channel's output is saturated 
 direction that the error pushes (conditional integration).
 
 Bandwidth-matching rule (fixed, not tuned per run): the PID gets the same nominal closed-loop
-poles as the ESMC's linearised sliding dynamics, −λ and −k_s = −K/ε, plus a slow integral pole
-−λ/4:  (s + λ)(s + k_s)(s + λ/4) = s³ + k_d s² + k_p s + k_i.
+poles as the ESMC's linearised sliding dynamics, −λ and −k_s = −K/ε, plus the integral pole
+−rλ at the disturbance-rejection corner both laws share (r = ``EsmcGains.integral_ratio``):
+(s + λ)(s + k_s)(s + rλ) = s³ + k_d s² + k_p s + k_i.
 """
 
 from __future__ import annotations
@@ -28,10 +29,6 @@ from stvtol_control.rows import as_rows, own_state
 
 Array = NDArray[np.float64]
 
-#: Integral pole as a fraction of λ in the bandwidth-matching rule.
-INTEGRAL_POLE_FRACTION = 0.25
-
-
 @dataclass(frozen=True)
 class PidGains:
     """k_p [1/s²], k_i [1/s³], k_d [1/s] per channel (θ, z) on the acceleration demand."""
@@ -42,10 +39,10 @@ class PidGains:
 
     @classmethod
     def matched_to(cls, esmc: EsmcGains) -> PidGains:
-        """The bandwidth-matching rule: poles −λ, −K/ε, −λ/4 per channel."""
+        """The bandwidth-matching rule: poles −λ, −K/ε, −rλ per channel."""
         lam = np.asarray(esmc.lam, float)
         ks = esmc.reaching_rate
-        li = INTEGRAL_POLE_FRACTION * lam
+        li = esmc.integral_ratio * lam
         kd = lam + ks + li
         kp = lam * ks + lam * li + ks * li
         ki = lam * ks * li
