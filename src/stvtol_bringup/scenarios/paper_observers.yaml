@@ -14,10 +14,10 @@ nodes:
   dryden:
     mode: lumped
     # Calibrated on the LESO baseline, seeds 1–10 (stvtol-calibrate dryden; docs/reproduction.md §3)
-    sigma_q: 7.965    # [rad/s^2]
-    length_q: 40.0    # [m] = L_w (one turbulence scale for both channels)
-    sigma_w: 2.648    # [m/s^2]
-    length_w: 40.0    # [m]
+    sigma_q: 5.223    # [rad/s^2]
+    length_q: 20.0    # [m] = L_w (one turbulence scale for both channels)
+    sigma_w: 1.359    # [m/s^2]
+    length_w: 20.0    # [m]
   mocap_emulator:
     rate_divisor: 1
     latency_ticks: 1
