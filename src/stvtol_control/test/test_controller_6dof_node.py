@@ -72,7 +72,8 @@ class Driver(Node):
 
 def _fly(ros_context, model: str) -> tuple[ControllerNode, Driver]:
     controller = ControllerNode(context=ros_context, parameter_overrides=[
-        Parameter("law", value="pid"), Parameter("model", value=model),
+        Parameter("law", value="pid"), Parameter("pid_vertical_rate", value="odometry"),
+        Parameter("model", value=model),
         Parameter("odom_wait_timeout_s", value=2.0)])
     driver = Driver(ros_context)
     executor = SingleThreadedExecutor(context=ros_context)

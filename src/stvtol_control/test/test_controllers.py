@@ -76,7 +76,8 @@ def test_pid_matching_rule_has_the_esmc_poles():
     gains = PidGains.matched_to(esmc)
     for c, (lam, ks) in enumerate([(8.0, 10.0), (3.0, 5.0)]):
         roots = np.sort(np.roots([1.0, gains.kd[c], gains.kp[c], gains.ki[c]]).real)
-        np.testing.assert_allclose(roots, np.sort([-lam, -ks, -lam / 4]), rtol=1e-9)
+        np.testing.assert_allclose(roots, np.sort([-lam, -ks, -esmc.integral_ratio * lam]),
+                                   rtol=1e-9)
 
 
 def test_position_loop_tilts_toward_the_target_and_saturates():

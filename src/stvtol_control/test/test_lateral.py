@@ -62,7 +62,7 @@ def test_flight_controller_keeps_the_longitudinal_channel_under_a_huge_lateral_e
     # than the actuators have; the longitudinal part of the output equals what the law asked
     # for (clipped to its own limits only).
     model = ChannelModel(params)
-    controller = FlightController(model, ControllerConfig(law="pid"))
+    controller = FlightController(model, ControllerConfig(law="pid", pid_vertical_rate="odometry"))
     trim = model.trim
     controller.reset([0.0, 0.0], trim.pitch, command=trim.command())
     quaternion = attitude_with_roll_yaw(trim.pitch, 0.0, -1.0)  # ψ = −1 rad

@@ -120,7 +120,7 @@ def test_kind_and_law_switching_and_refused_changes(ros_context):
         # A bandwidth that makes the discrete observer unstable is refused with the reason.
         result = observer.set_parameters([Parameter("omega_o", value=500.0)])[0]
         assert not result.successful and "unstable" in result.reason and "ρ" in result.reason
-        assert observer.config["omega_o"] == 20.0
+        assert observer.config["omega_o"] == 30.0  # unchanged
         result = observer.set_parameters([Parameter("kind", value="kalman")])[0]
         assert not result.successful and "not one of" in result.reason
         result = observer.set_parameters([Parameter("control_rate_hz", value=100.0)])[0]
@@ -129,8 +129,8 @@ def test_kind_and_law_switching_and_refused_changes(ros_context):
         assert observer.set_parameters([Parameter("kind", value="leso")])[0].successful
         assert observer.observer.kind == "leso"
         np.testing.assert_array_equal(observer.observer.z, before[:3])  # estimate taken over
-        assert observer.set_parameters([Parameter("omega_o", value=30.0)])[0].successful
-        np.testing.assert_allclose(observer.observer.gains[0], [90.0, 2700.0, 27000.0])
+        assert observer.set_parameters([Parameter("omega_o", value=40.0)])[0].successful
+        np.testing.assert_allclose(observer.observer.gains[0], [120.0, 4800.0, 64000.0])
         # Controller: to pid works; back to esmc works because an observer publishes.
         assert controller.set_parameters([Parameter("law", value="pid")])[0].successful
         assert controller.core.law == "pid"
@@ -189,7 +189,7 @@ class ImuDriver(Node):
 
 def test_stale_odometry_holds_the_last_valid_command(ros_context):
     controller = ControllerNode(context=ros_context, parameter_overrides=params(
-        law="pid", odom_timeout_s=0.05, odom_wait_timeout_s=0.02))
+        law="pid", pid_vertical_rate="odometry", odom_timeout_s=0.05, odom_wait_timeout_s=0.02))
     driver = ImuDriver(ros_context, odom_until=20)
     recorder = Recorder(ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
@@ -351,7 +351,8 @@ def test_observer_divisor_bad_odometry_and_bad_command(ros_context):
 
 
 def test_non_finite_observer_estimate_gives_the_safe_output(ros_context):
-    controller = ControllerNode(context=ros_context, parameter_overrides=params(law="esmc"))
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(
+        law="esmc", esmc_pitch_rate="estimate"))  # the driver publishes no IMU
     probe = Node("estimate_driver", context=ros_context)
     qos = lockstep_qos()
     odom_pub = probe.create_publisher(Odometry, "/stvtol/odom", qos)

@@ -60,8 +60,9 @@ def test_fal_matches_its_definition():
 @pytest.mark.parametrize("kind", ["scfo", "leso", "lesof"])
 def test_nan_rows_only_predict_and_batch_rows_equal_single_runs(model, kind):
     y, u = noisy_sequence(model, n=100)
-    batch = make_observer(kind, model, ObserverConfig(), batch_shape=(2,))
-    single = make_observer(kind, model, ObserverConfig())
+    config = ObserverConfig(omega=20.0)
+    batch = make_observer(kind, model, config, batch_shape=(2,))
+    single = make_observer(kind, model, config)
     for k in range(len(y)):
         rows = np.stack([y[k], y[k] if k % 3 else np.full(2, np.nan)])
         x_batch, d_batch = batch.update(rows, np.stack([u[k], u[k]]), DT)
