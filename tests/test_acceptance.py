@@ -64,6 +64,8 @@ def fawg():
 
 
 # -- Table 2: state estimation, SCFO < LESOF < LESO -----------------------------------------
+@pytest.mark.xfail(strict=True, reason="pre-registered result: SCFO's θ̂ RMSE +7.9 % [+7.0, "
+                   "+8.8] and ẑ RMSE +4.1 % [+2.2, +6.0] above LESO's (ω_o = 30 rad/s)")
 @pytest.mark.parametrize("metric", ["est_theta", "est_Z"])
 def test_scfo_estimates_the_state_better_than_leso(observers, metric):
     assert _change(observers, "scfo", "leso", metric) < 0.0
@@ -74,18 +76,20 @@ def test_scfo_estimates_the_state_better_than_lesof(observers, metric):
     assert _change(observers, "scfo", "lesof", metric) < 0.0
 
 
+@pytest.mark.xfail(strict=True, reason="pre-registered result: LESOF's θ̂ RMSE +26.9 % [+25.8, "
+                   "+28.0] above LESO's (its fal gain raises the noise it passes)")
 def test_lesof_estimates_pitch_better_than_leso(observers):
     assert _change(observers, "lesof", "leso", "est_theta") < 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="pre-registered result: LESOF's ẑ RMSE +11 % [+8, +14] "
-                   "above LESO's (its fal gain raises the noise it passes)")
+@pytest.mark.xfail(strict=True, reason="pre-registered result: LESOF's ẑ RMSE +38.3 % [+36.0, "
+                   "+40.6] above LESO's (its fal gain raises the noise it passes)")
 def test_lesof_estimates_altitude_better_than_leso(observers):
     assert _change(observers, "lesof", "leso", "est_Z") < 0.0
 
 
 @pytest.mark.xfail(strict=True, reason="pre-registered result: SCFO's sliding-window d̂ RMSE "
-                   "+4.6 % (d_q) and +8.5 % (d_w) above LESO's")
+                   "+6.5 % [+6.1, +6.8] (d_q) and +87.7 % [+86.0, +89.4] (d_w) above LESO's")
 @pytest.mark.parametrize("metric", ["swrmse_d_q", "swrmse_d_w"])
 def test_scfo_estimates_the_disturbance_better_than_leso(observers, metric):
     assert _change(observers, "scfo", "leso", metric) < 0.0
@@ -98,14 +102,17 @@ def test_scfo_fed_esmc_tracks_better_than_leso_fed(observers, metric):
 
 
 # -- Table 4: FAWG hover, SSMC vs PID ----------------------------------------------------------
-@pytest.mark.xfail(strict=True, reason="pre-registered result: SSMC − PID hover ∫e dt +1.1 %, "
-                   "RMSE +1.3 %, max deviation +4.8 % (CIs ±0.01 %): the shared, calibrated "
-                   "outer loop sets the hover error; the inner law changes it by ~1 %")
 @pytest.mark.parametrize("metric", ["hover_total", "hover_rmse", "hover_max"])
 def test_ssmc_hovers_closer_than_pid(fawg, metric):
     assert _change(fawg, "ssmc", "pid", metric) < 0.0
 
 
-@pytest.mark.parametrize("metric", ["track_theta", "track_Z"])
-def test_ssmc_tracks_pitch_and_altitude_closer_than_pid(fawg, metric):
-    assert _change(fawg, "ssmc", "pid", metric) < 0.0
+def test_ssmc_tracks_pitch_closer_than_pid(fawg):
+    assert _change(fawg, "ssmc", "pid", "track_theta") < 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="pre-registered result: SSMC's Z tracking RMSE +62.6 % "
+                   "[+62.5, +62.6] above the PID's (its d̂ low-pass at λ/4 against the PID's "
+                   "derivative on the observer's ŵ)")
+def test_ssmc_tracks_altitude_closer_than_pid(fawg):
+    assert _change(fawg, "ssmc", "pid", "track_Z") < 0.0
