@@ -153,6 +153,21 @@ def test_esmc_is_refused_without_an_observer(ros_context):
         controller.destroy_node()
 
 
+def test_pid_on_the_observers_w_is_refused_without_an_observer(ros_context):
+    controller = ControllerNode(context=ros_context)  # esmc; pid_vertical_rate: observer
+    plain = ControllerNode(context=ros_context, parameter_overrides=params(
+        pid_vertical_rate="odometry"))
+    try:
+        result = controller.set_parameters([Parameter("law", value="pid")])[0]
+        assert not result.successful and "law 'pid' needs an observer" in result.reason
+        assert controller.core.law == "esmc"
+        assert plain.set_parameters([Parameter("law", value="pid")])[0].successful
+        assert plain.core.law == "pid"
+    finally:
+        controller.destroy_node()
+        plain.destroy_node()
+
+
 def test_invalid_startup_parameters_raise(ros_context):
     with pytest.raises(ValueError, match="omega_o"):
         ObserverNode(context=ros_context, parameter_overrides=params(omega_o=-3.0))
