@@ -136,6 +136,10 @@ def test_pid_tracks_the_sine():
 
 
 # -- observers ---------------------------------------------------------------------------------
+#: The observers' bandwidth the convergence bounds below are stated for [rad/s].
+OMEGA_O = 20.0
+
+
 def injected(t: np.ndarray) -> np.ndarray:
     """(d_q [rad/s²], d_w [m/s²]) per tick and row: row 0 a step (2, 0.5) at 0.5 s, row 1 a
     ramp (1 rad/s³, 0.5 m/s³), row 2 a 0.5 Hz sine (amplitudes 2, 0.5)."""
@@ -149,15 +153,16 @@ def injected(t: np.ndarray) -> np.ndarray:
 @pytest.fixture(scope="module")
 def known_plant_runs():
     """Noise-free hover flown by the PID on the measurement, no turbulence, the known
-    disturbances of :func:`injected`; each observer (node defaults at ω_o = 20 rad/s, and the
-    SCFO with its actuator model) on the same seeds, so on the same data."""
+    disturbances of :func:`injected`; each observer (ω_o = 20 rad/s, the bounds' bandwidth;
+    and the SCFO with its actuator model) on the same seeds, so on the same data."""
     base = on_the_measurement(quiet(longitudinal("pid", Setpoint(), 3.0, lumped=False)))
     base = replace(base, plant_params=base.model_params)
     runs = {}
     for name, kind, actuator_model in (("scfo", "scfo", False), ("leso", "leso", False),
                                        ("lesof", "lesof", False), ("scfo+a", "scfo", True)):
         setup = replace(base, observer_kind=kind,
-                        observer=replace(base.observer, actuator_model=actuator_model))
+                        observer=replace(base.observer, omega=OMEGA_O,
+                                         actuator_model=actuator_model))
         runs[name] = run_batch(setup, (0, 1, 2), disturbance=injected)
         completed(runs[name])
     assert np.array_equal(runs["scfo"].truth, runs["leso"].truth)  # the same data
