@@ -74,10 +74,7 @@ def protocol_setup(kind: str, config: ObserverConfig | None, noise_scale: float,
 def on_the_measurement(setup: LoopSetup) -> LoopSetup:
     """``setup`` with a PID that feeds back the measurement only (the bridge's odometry and
     the gyro), never an estimate, so the observer changes nothing the plant sees."""
-    controller = setup.controller
-    if getattr(controller, "pid_vertical_rate", "odometry") != "odometry":
-        controller = replace(controller, pid_vertical_rate="odometry")
-    return replace(setup, controller=controller)
+    return replace(setup, controller=replace(setup.controller, pid_vertical_rate="odometry"))
 
 
 def protocol_observers(sweep: bool = True, actuator_model: bool = False
