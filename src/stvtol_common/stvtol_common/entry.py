@@ -95,11 +95,19 @@ def run_node(
         # per event (spin_once), which costs measurably more CPU per tick (docs/performance.md).
         finished_future = getattr(node, "finished_future", None)
         while rclpy.ok():
-            if finished_future is None:
-                executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-            else:
-                executor.spin_until_future_complete(finished_future,
-                                                    timeout_sec=SPIN_TIMEOUT_S)
+            try:
+                if finished_future is None:
+                    executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+                else:
+                    executor.spin_until_future_complete(finished_future,
+                                                        timeout_sec=SPIN_TIMEOUT_S)
+            except rclpy_implementation.RCLError:
+                # A signal's handler shut the context down between rclpy.ok() and the
+                # executor building its wait set ("the given context is not valid"): an
+                # interruption like any other.
+                if rclpy.ok():
+                    raise
+                break
             if (finished := first_run_finished([node])) is not None:
                 raise finished
         status = EXIT_INTERRUPTED
