@@ -63,16 +63,24 @@ def completed(traces: BatchTraces) -> None:
 SINE_Z = Setpoint(kind="sine", sine_axis="z", sine_amplitude=0.5, sine_period=4.0)
 
 
+def settled(setup: LoopSetup) -> float:
+    """[s] five time constants of the ESMC's slowest designed pole, the altitude channel's
+    disturbance low-pass r_d·λ_z (docs/design.md §8): the 10 % mass mismatch is compensated by
+    then."""
+    esmc = setup.controller.esmc
+    return 5.0 / (esmc.disturbance_ratio * esmc.lam[1])
+
+
 @pytest.fixture(scope="module")
 def esmc_sine():
-    setup = longitudinal("ssmc", SINE_Z, 6.0)
+    setup = longitudinal("ssmc", SINE_Z, 12.0)
     return setup, run_batch(setup, SEEDS)
 
 
 def test_ssmc_tracks_the_sine_under_turbulence(esmc_sine):
     setup, r = esmc_sine
     completed(r)
-    late = after(r, 2.0)
+    late = after(r, settled(setup))
     # Against the controller's reference (what it tracks): z RMSE < 2 cm, θ RMSE < 0.01 rad.
     z_err = r.truth[late, :, Z] - r.reference[late, :, Z]
     th_err = r.truth[late, :, THETA] - r.reference[late, :, THETA]
@@ -88,10 +96,10 @@ def test_ssmc_tracks_the_sine_under_turbulence(esmc_sine):
 
 def test_sliding_surface_is_reached_and_held(esmc_sine):
     setup, r = esmc_sine
-    late = after(r, 1.0)
+    late = after(r, settled(setup))
     inside = np.abs(r.sliding[late]) <= np.asarray(setup.controller.esmc.boundary)
     print(f"sliding: inside the boundary layer {inside.mean(axis=0)}")
-    # After 1 s the state stays in the boundary layer |s| ≤ ε ≥ 95 % of the time (θ, z).
+    # Once settled the state stays in the boundary layer |s| ≤ ε ≥ 95 % of the time (θ, z).
     assert np.all(inside.mean(axis=0) >= 0.95)
 
 
