@@ -139,7 +139,7 @@ class GraphLoop:
         for _ in range(priming_ticks):
             self._odometry(truth)
             self.tick += 1
-        # -- observer, converged at the trim (as simulation.Scenario(start_at_wind_trim)) ----
+        # -- observer, converged at the trim (its start from the first measurement) ----------
         start = self.plant.state[:, : L.LON_RIGID_SIZE]
         self.observer = make_observer(settings.observer_kind, self.model,
                                       settings.observer_config(), (batch,))
