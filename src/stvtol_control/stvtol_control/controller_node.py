@@ -272,8 +272,14 @@ class ControllerNode(StvtolNode):
         # switch between the arrival of a tick's inputs and its processing cannot stall it;
         # _process drops the slots of processed ticks.
         tick = self.tick_clock.tick_of(message.header.stamp)
-        if tick is None or tick < self.next_tick:
-            self._count("input_rejected", f"{stream} stamp off the tick grid or late")
+        if tick is None:
+            self._count("input_rejected", f"{stream} stamp off the tick grid")
+            return
+        if tick < self.next_tick:
+            # Late for a tick already answered: an error only if the tick needed it (the
+            # observer's d̂ of a PID tick, say, is not).
+            if stream in self._required():
+                self._count("input_rejected", f"{stream} stamp late (tick {tick} answered)")
             return
         slot = self.pending.setdefault(tick, {})
         self.pending_since.setdefault(tick, time.monotonic())

@@ -410,3 +410,65 @@ def test_non_finite_observer_estimate_gives_the_safe_output(ros_context):
         np.testing.assert_allclose(recorder.commands[-1].position, trim)
     finally:
         destroy(executor, nodes)
+
+
+def test_late_inputs_are_counted_only_where_the_tick_needed_them(ros_context):
+    # PID on the observer's ŵ: a tick needs odometry, the IMU and the observer's state, not its
+    # d̂. A d̂ arriving after its tick was answered is not a fault; a state stamped for an
+    # answered tick, or any stamp off the tick grid, is counted.
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(law="pid"))
+    probe = Node("late_driver", context=ros_context)
+    qos = lockstep_qos()
+    odom_pub = probe.create_publisher(Odometry, "/stvtol/odom", qos)
+    imu_pub = probe.create_publisher(Imu, "/stvtol/imu", qos)
+    state_pub = probe.create_publisher(Odometry, "/stvtol/observer/state", qos)
+    dist_pub = probe.create_publisher(AccelStamped, "/stvtol/observer/disturbance", qos)
+    recorder = Recorder(ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    nodes = [controller, probe, recorder]
+    for node in nodes:
+        executor.add_node(node)
+
+    def spin_until(condition, seconds=5.0):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline and not condition():
+            executor.spin_once(timeout_sec=0.02)
+
+    def state_at(stamp):
+        state = Odometry()
+        state.header.stamp = stamp
+        state.pose.pose.position.z = 0.0
+        state.pose.pose.orientation.y = np.sin(np.radians(90.0) / 2)
+        state.pose.pose.orientation.w = np.cos(np.radians(90.0) / 2)
+        return state
+
+    try:
+        spin_until(lambda: controller.count_publishers("/stvtol/observer/state") > 0
+                   and probe.count_subscribers("/stvtol/odom") > 0)
+        for tick in range(3):
+            stamp = CLOCK.stamp(tick)
+            odom = Odometry()
+            odom.header.stamp = stamp
+            odom.child_frame_id = "base_link_frd"
+            odom.pose.pose.orientation.y = np.sin(np.radians(90.0) / 2)
+            odom.pose.pose.orientation.w = np.cos(np.radians(90.0) / 2)
+            imu = Imu()
+            imu.header.stamp = stamp
+            odom_pub.publish(odom)
+            imu_pub.publish(imu)
+            state_pub.publish(state_at(stamp))
+            spin_until(lambda n=tick: len(recorder.commands) > n)
+            late = AccelStamped()
+            late.header.stamp = stamp  # d̂ of the answered tick
+            dist_pub.publish(late)
+            spin_until(lambda: False, 0.1)
+        assert ticks(recorder.commands) == [0, 1, 2]
+        assert controller.counters["input_rejected"] == 0
+        state_pub.publish(state_at(CLOCK.stamp(1)))  # a needed stream, late
+        off_grid = AccelStamped()
+        off_grid.header.stamp.nanosec = 1234  # not on the 5 ms grid
+        dist_pub.publish(off_grid)
+        spin_until(lambda: controller.counters["input_rejected"] >= 2)
+        assert controller.counters["input_rejected"] == 2
+    finally:
+        destroy(executor, nodes)
