@@ -163,7 +163,8 @@ def controller_law_rows(m: ChannelConstants, e: EsmcConstants, p: PidConstants,
                 shaped_estimate[j] = estimate[b, j]
             if k.esmc_measured_pitch_rate != 0:
                 shaped_estimate[2] = pitch_rate[b]
-            filtered_disturbance_row(m, decay, shaped_estimate, velocity[b, 0], disturbance[b],
+            # Δa at the observer's own point (x̂ with q̂), as the observer added it to d̂
+            filtered_disturbance_row(m, decay, estimate[b], velocity[b, 0], disturbance[b],
                                      previous[b], actuators[b], shaping[b], shaped_disturbance)
             esmc_row(m, e, shaped_estimate, shaped_disturbance, x1_ref, x2_ref, x2_ref_rate,
                      previous[b], horizontal, actuators[b], u_lon[b], sliding[b], check[b])
