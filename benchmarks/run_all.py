@@ -7,8 +7,10 @@ Prints (not a test — nothing is asserted):
    real-time factor, single run and a batch of 100 (per run);
 2. the node graph in lockstep at 200 Hz, composed in one process and one process per node, each
    on rclpy's SingleThreadedExecutor and on its EventsExecutor — real-time factors;
-3. mocap-to-command latency p50/p99 [ms] in real-time mode (from the recorder's receive times:
-   each mocap pose to the first actuator command after it);
+3. paper_fawg_hover in real-time mode, one process per node: each mocap capture to the first
+   actuator command computed from it, p50/p99 [ms], from the DDS publish times of the samples
+   with the clock checks, and the flight stack's (bridge, observer, controller) CPU per tick
+   (``src/stvtol_bringup/benchmarks/latency_probe.py``);
 4. recorder throughput under a burst (``src/stvtol_bringup/benchmarks/recorder_burst.py``);
 5. the per-package micro-benchmarks (control, mocap);
 6. the Monte Carlo campaign loop;
@@ -32,8 +34,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -74,23 +74,128 @@ def graph_rtf(composed: bool, executor_kind: str, seconds: float,
     return outcome.real_time_factor, run_dir / "bag"
 
 
-def mocap_to_command_latency(bag: Path) -> tuple[float, float, int]:
-    """p50, p99 [ms] and count, from the bag's receive (log) times."""
+def realtime_flight_stack(seconds: float, load: bool = False,
+                          scenario_name: str = "paper_fawg_hover") -> dict:
+    """A real-time run of ``scenario_name``, one process per node (EventsExecutor), measured
+    by ``src/stvtol_bringup/benchmarks/latency_probe.py`` from DDS publish times: capture →
+    command latency with its clock checks, the flight stack's CPU per tick; the plant's
+    failsafe trips and overruns and the ticks without a command from the bag. ``load``: a
+    second graph (the same scenario in lockstep, its own domain) runs meanwhile."""
+    import json
+    import os
+    import threading
+    from dataclasses import replace as dc_replace
+
+    sys.path.insert(0, str(ROOT / "src/stvtol_bringup/benchmarks"))
+    from latency_probe import analyse
+
+    from stvtol_bringup.scenario import load_scenario, plan_run
+    from stvtol_bringup.sim_cli import execute
+    from stvtol_common.domain import reserve_domain_id
+
+    scenario = dc_replace(load_scenario(scenario_name), duration_s=seconds)
+    run_dir = Path(tempfile.mkdtemp(prefix="stvtol-bench-realtime-"))
+    plan = plan_run(scenario, run_dir, realtime=True, output=run_dir / "bag")
+    plan.parameters["recorder"]["output"] = str(plan.output)
+    reservation = reserve_domain_id()
+    environment = dict(os.environ, ROS_DOMAIN_ID=str(reservation.domain_id),
+                       ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    record_path = run_dir / "probe.json"
+    probe = subprocess.Popen(
+        [sys.executable, str(ROOT / "src/stvtol_bringup/benchmarks/latency_probe.py"),
+         "--run-dir", str(run_dir), "--out", str(record_path)],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=environment, text=True)
+    loader = None
+    load_outcome: list = []
+    try:
+        probe.stdout.readline()  # "ready": subscribed
+        if load:
+            load_dir = Path(tempfile.mkdtemp(prefix="stvtol-bench-load-"))
+            load_plan = plan_run(dc_replace(load_scenario(scenario_name),
+                                            duration_s=seconds * 2), load_dir,
+                                 output=load_dir / "bag")
+            load_plan.parameters["recorder"]["output"] = str(load_plan.output)
+            stop_load = threading.Event()
+            loader = threading.Thread(target=lambda: load_outcome.append(execute(
+                load_plan, load_dir, executor_kind="events", show_progress=False,
+                stop=stop_load)), daemon=True)
+            loader.start()
+            time.sleep(3.0)  # the load graph has started its nodes
+        outcome = execute(plan, run_dir, composed=False, executor_kind="events",
+                          show_progress=False, domain_id=reservation.domain_id)
+    finally:
+        probe.stdin.close()
+        probe.wait(timeout=120)
+        if loader is not None:
+            stop_load.set()
+            loader.join(timeout=60)
+        reservation.release()
+    figures = analyse(json.loads(record_path.read_text()),
+                      int(plan.parameters["mocap_emulator"].get("latency_ticks", 0)))
+    figures.update(bag_counters(run_dir / "bag"))
+    figures["outcome"] = "completed" if outcome.ok else outcome.reason
+    figures["load"] = (None if not load else
+                       (load_outcome[0].reason if load_outcome else "still running"))
+    return figures
+
+
+def bag_counters(bag: Path) -> dict:
+    """The plant's failsafe trips and overruns (its last status) and the ticks of ``/clock``
+    without an actuator command, from the recorded bag."""
     from mcap.reader import make_reader
 
-    poses, commands = [], []
+    from stvtol_common import wire
+    from stvtol_common.timing import stamp_to_nanoseconds
+
+    counters: dict[str, str] = {}
+    clock, commands = set(), set()
     (mcap_file,) = bag.glob("*.mcap")
     with mcap_file.open("rb") as stream:
         for _, channel, message in make_reader(stream).iter_messages(
-                topics=["/mocap/stvtol/pose", "/stvtol/actuators/command"]):
-            (poses if channel.topic.startswith("/mocap") else commands).append(message.log_time)
-    poses_ns, commands_ns = np.array(sorted(poses)), np.array(sorted(commands))
-    index = np.searchsorted(commands_ns, poses_ns)
-    valid = index < commands_ns.size
-    latency = (commands_ns[index[valid]] - poses_ns[valid]) / 1e6
-    if latency.size == 0:
-        return float("nan"), float("nan"), 0
-    return float(np.percentile(latency, 50)), float(np.percentile(latency, 99)), latency.size
+                topics=["/clock", "/stvtol/actuators/command", "/stvtol/plant/status"]):
+            decoded = wire.TYPESTORE.deserialize_cdr(message.data, {
+                "/clock": "rosgraph_msgs/msg/Clock",
+                "/stvtol/actuators/command": "sensor_msgs/msg/JointState",
+                "/stvtol/plant/status": "diagnostic_msgs/msg/DiagnosticArray"}[channel.topic])
+            if channel.topic == "/clock":
+                clock.add(stamp_to_nanoseconds(decoded.clock))
+            elif channel.topic == "/stvtol/actuators/command":
+                commands.add(stamp_to_nanoseconds(decoded.header.stamp))
+            else:
+                counters = {v.key: v.value for v in decoded.status[0].values}
+    # The plant publishes /clock of tick k before the controller answers it: the last tick
+    # has no command when the run ends, so ticks are counted up to the last command.
+    last = max(commands, default=-1)
+    return {"failsafe_trips": int(counters.get("failsafe_activations", -1)),
+            "plant_overruns": int(counters.get("overruns", -1)),
+            "bag_missed_ticks": sum(t not in commands for t in clock if t <= last),
+            "bag_ticks": len(clock)}
+
+
+def print_realtime(figures: dict) -> None:
+    """Item 3/10's lines."""
+    lat, cpu = figures["latency_ms"], figures["cpu_us_per_tick"]
+    print(f"   outcome: {figures['outcome']}; {figures['bag_ticks']} ticks, failsafe trips "
+          f"{figures['failsafe_trips']}, plant overruns {figures['plant_overruns']}, ticks "
+          f"without a command {figures['bag_missed_ticks']}"
+          + (f"; load graph: {figures['load']}" if figures["load"] is not None else ""))
+    print(f"   capture → command (pose published → first command computed from it): p50 "
+          f"{lat['p50']:.2f} ms, p99 {lat['p99']:.2f} ms, max {lat['max']:.2f} ms over "
+          f"{figures['measured']} of {figures['captures']} captures ({figures['ambiguous']} "
+          f"ambiguous, {figures['unmatched']} unmatched)")
+    print("   of which p50/p99 [ms]: bridge " + ", observer (with its wait for the tick) ".join(
+        f"{figures[k]['p50']:.2f}/{figures[k]['p99']:.2f}" for k in ("bridge_ms",
+                                                                    "observer_ms"))
+          + f", controller {figures['controller_ms']['p50']:.2f}/"
+            f"{figures['controller_ms']['p99']:.2f}")
+    print(f"   clock checks: {figures['order_violations']} samples not published ≤ received ≤ "
+          f"handled, {figures['causal_violations']} of {figures['causal_checked']} causal pairs "
+          f"out of order; plant steps late vs its grid p99 "
+          f"{figures['plant_step_late_ms']['p99']:.2f} ms, max "
+          f"{figures['plant_step_late_ms']['max']:.2f} ms")
+    total = sum(cpu.values())
+    print("   flight stack CPU per tick: " + ", ".join(f"{n} {v:.0f}" for n, v in cpu.items())
+          + f" µs; sum {total:.0f} µs of the 5 000 µs tick")
 
 
 def script(path: str, *args: str) -> str:
@@ -127,11 +232,9 @@ def main() -> int:
               f"({'composed' if composed else 'processes'}): "
               f"{rtf[composed, 'events'] / rtf[composed, 'single']:.2f}×")
 
-    print("3. real-time mode (one process per node, EventsExecutor): mocap pose → actuator "
-          "command latency")
-    _, bag = graph_rtf(False, "events", seconds / 2, realtime=True)
-    p50, p99, count = mocap_to_command_latency(bag)
-    print(f"   p50 {p50:.2f} ms, p99 {p99:.2f} ms over {count} mocap samples")
+    print(f"3. real-time mode, paper_fawg_hover, {seconds:g} s, one process per node "
+          "(EventsExecutor), from DDS publish times")
+    print_realtime(realtime_flight_stack(seconds))
 
     print("4. recorder burst")
     print("   " + script("src/stvtol_bringup/benchmarks/recorder_burst.py", "--messages",

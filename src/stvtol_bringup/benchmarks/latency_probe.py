@@ -1,0 +1,276 @@
+#!/usr/bin/env python3
+"""The flight stack's latency and CPU in a real-time run, from DDS publish times (not a test).
+
+Run beside a real-time graph, in its ROS domain (``make bench`` item 3 starts it; it stops when
+its standard input closes). It subscribes best effort — it never slows a writer down — to the
+mocap pose, the bridge's odometry, the observer's state, the actuator command and ``/clock``,
+and keeps each sample's raw CDR with the two times DDS attaches to it: the **source
+timestamp**, which the publishing process's DDS writer sets when the sample is published (Fast
+DDS: the system clock of that process), and the **received timestamp** this reader's DDS sets
+on arrival, plus this process's own clock when the callback ran. The processes share one
+machine, so these clocks are one clock; :func:`analyse` checks that they are consistent.
+
+Every second it also reads the CPU time of the flight-stack processes — the bridge, observer
+and controller nodes, found by the params file of the run they were started with
+(``/proc/<pid>/cmdline``) — summed over their threads (``/proc/<pid>/task/*/schedstat``, ns),
+together with the newest ``/clock`` tick: CPU per tick is the growth between the first and the
+last sample taken while the clock advanced.
+
+:func:`analyse` turns the record into the latency of each mocap capture to the first actuator
+command computed from it: the observer's state of tick k carries the newest measured x it used
+(``/stvtol/observer/state`` pose.position.x = that odometry's x, docs/design.md §3), so the
+first state whose x equals the x of capture c's odometry (exactly, and only where that x is
+unique) names the tick k whose command first reflects capture c; the latency is
+source(command k) − source(pose c), split into bridge, observer (with its wait for the tick's
+IMU trigger) and controller.
+
+    latency_probe.py --run-dir RUN_DIR --out probe.json   (ROS_DOMAIN_ID set)
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import json
+import os
+import sys
+import threading
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: The recorded topics: (topic, rclpy type as "package.msg:Name", wire type name).
+TOPICS = (
+    ("/clock", "rosgraph_msgs.msg:Clock", "rosgraph_msgs/msg/Clock"),
+    ("/mocap/stvtol/pose", "geometry_msgs.msg:PoseStamped", "geometry_msgs/msg/PoseStamped"),
+    ("/stvtol/odom", "nav_msgs.msg:Odometry", "nav_msgs/msg/Odometry"),
+    ("/stvtol/observer/state", "nav_msgs.msg:Odometry", "nav_msgs/msg/Odometry"),
+    ("/stvtol/actuators/command", "sensor_msgs.msg:JointState", "sensor_msgs/msg/JointState"),
+)
+#: The flight stack: the nodes a vehicle's companion computer would run.
+FLIGHT_STACK = ("bridge", "observer", "controller")
+#: Samples taken off a subscription per callback (fewer executor cycles under load).
+DRAIN_LIMIT = 50
+
+
+def _cpu_ns(pid: int) -> int | None:
+    """CPU time [ns] of process ``pid`` summed over its threads; None once it is gone."""
+    total = 0
+    try:
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{task}/schedstat") as stream:
+                total += int(stream.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    return total
+
+
+def _find_pids(run_dir: Path, names: Iterable[str]) -> dict[str, int]:
+    """The pid of each node started with ``run_dir/params/<name>.yaml`` (its command line)."""
+    wanted = {str(run_dir / "params" / f"{name}.yaml"): name for name in names}
+    found: dict[str, int] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/cmdline", "rb") as stream:
+                arguments = stream.read().decode(errors="replace").split("\0")
+        except OSError:
+            continue
+        for argument in arguments:
+            if argument in wanted:
+                found[wanted[argument]] = int(entry)
+    return found
+
+
+def probe(run_dir: Path, out: Path) -> None:
+    """Record until standard input closes, then write ``out`` (JSON)."""
+    import importlib
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from stvtol_common.timing import stamp_to_nanoseconds
+
+    rclpy.init()
+    node = Node("stvtol_latency_probe")
+    qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+                     reliability=ReliabilityPolicy.BEST_EFFORT)
+    samples: dict[str, list[tuple[int, int, int, bytes]]] = {topic: [] for topic, *_ in TOPICS}
+    state: dict[str, Any] = {"pids": {}}
+    cpu_samples: list[dict[str, Any]] = []
+    subscriptions = {}
+
+    def keep(topic: str, data: bytes, info: Any) -> None:
+        samples[topic].append((int(info["source_timestamp"]), int(info["received_timestamp"]),
+                               time.time_ns(), bytes(data)))
+
+    def callback_for(topic: str) -> Any:
+        def on_sample(data: bytes, info: Any) -> None:
+            keep(topic, data, info)
+            subscription = subscriptions[topic]
+            with subscription.handle:
+                for _ in range(DRAIN_LIMIT):
+                    taken = subscription.handle.take_message(subscription.msg_type, True)
+                    if taken is None:
+                        break
+                    keep(topic, taken[0], taken[1])
+        return on_sample
+
+    for topic, rclpy_type, _ in TOPICS:
+        module, name = rclpy_type.split(":")
+        message_type = getattr(importlib.import_module(module), name)
+        subscriptions[topic] = node.create_subscription(message_type, topic,
+                                                        callback_for(topic), qos, raw=True)
+
+    def sample_cpu() -> None:
+        missing = [n for n in FLIGHT_STACK if n not in state["pids"]]
+        if missing:
+            state["pids"].update(_find_pids(run_dir, missing))
+        clock = samples["/clock"]
+        newest = (stamp_to_nanoseconds(_decode("rosgraph_msgs/msg/Clock", clock[-1][3]).clock)
+                  if clock else None)
+        cpu = {name: _cpu_ns(pid) for name, pid in state["pids"].items()}
+        cpu_samples.append({"clock_ns": newest, "cpu_ns": cpu})
+
+    node.create_timer(1.0, sample_cpu)
+    stop = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    print("ready", flush=True)
+    while not stop.is_set():
+        executor.spin_once(timeout_sec=0.1)
+    record = {"topics": {topic: [(s, r, c, base64.b64encode(d).decode()) for s, r, c, d in rows]
+                         for topic, rows in samples.items()},
+              "cpu": cpu_samples, "pids": state["pids"]}
+    out.write_text(json.dumps(record))
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def _decode(type_name: str, data: bytes) -> Any:
+    from stvtol_common import wire
+
+    return wire.decoder(type_name)(data)
+
+
+def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_000
+            ) -> dict[str, Any]:
+    """Latency of capture → command [ms], the clock checks and the flight stack's CPU per tick
+    from a probe record (see the module docstring)."""
+    from stvtol_common import wire
+    from stvtol_common.timing import stamp_to_nanoseconds
+
+    decoders = {topic: wire.decoder(name) for topic, _, name in TOPICS}
+    rows: dict[str, list[tuple[int, int, int, Any]]] = {}
+    for topic, entries in record["topics"].items():
+        rows[topic] = [(s, r, c, decoders[topic](base64.b64decode(d))) for s, r, c, d in entries]
+
+    def stamp(message: Any) -> int:
+        return stamp_to_nanoseconds(message.clock if hasattr(message, "clock")
+                                    else message.header.stamp)
+
+    # Check 1: each sample was published before this reader's DDS received it, and received
+    # before its callback ran (source ≤ received ≤ callback, one machine's clock).
+    order_violations = sum(not (s <= r <= c) for entries in rows.values() for s, r, c, _ in entries)
+    by_stamp = {topic: {stamp(m): s for s, _, _, m in entries} for topic, entries in rows.items()}
+    clock, pose = by_stamp["/clock"], by_stamp["/mocap/stvtol/pose"]
+    odom, state_source = by_stamp["/stvtol/odom"], by_stamp["/stvtol/observer/state"]
+    command = by_stamp["/stvtol/actuators/command"]
+    odom_x = {stamp(m): m.pose.pose.position.x for _, _, _, m in rows["/stvtol/odom"]}
+    state_x = sorted((stamp(m), m.pose.pose.position.x)
+                     for _, _, _, m in rows["/stvtol/observer/state"])
+    # Check 2: causality across processes. The emulator publishes capture c on the ground
+    # truth of tick c + ℓ, which the plant publishes after /clock of that tick; the bridge's
+    # odometry follows its pose; the command of tick k follows the observer's state of tick k.
+    causal = [(clock.get(c + latency_ticks * period_ns), p) for c, p in pose.items()]
+    causal += [(pose.get(c), o) for c, o in odom.items()]
+    causal += [(state_source.get(k), s) for k, s in command.items()]
+    compared = [(a, b) for a, b in causal if a is not None]
+    causal_violations = sum(a > b for a, b in compared)
+    # Check 3: the plant's real-time steps: /clock source times against t_k on one grid.
+    ticks = np.array(sorted(clock))
+    offsets = np.array([clock[t] - t for t in ticks], dtype=np.int64)
+    jitter_ms = ((offsets - offsets.min()) / 1e6) if offsets.size else np.zeros(0)
+
+    x_count: dict[float, int] = {}
+    for x in odom_x.values():
+        x_count[x] = x_count.get(x, 0) + 1
+    first_state = {}
+    for k, x in state_x:
+        first_state.setdefault(x, k)
+    latency, bridge, observer, controller = [], [], [], []
+    ambiguous = unmatched = 0
+    for c, p in sorted(pose.items()):
+        if c not in odom:
+            unmatched += 1
+            continue
+        x = odom_x[c]
+        if x_count[x] > 1:
+            ambiguous += 1
+            continue
+        k = first_state.get(x)
+        if k is None or k < c or k not in command:
+            unmatched += 1
+            continue
+        latency.append(command[k] - p)
+        bridge.append(odom[c] - p)
+        observer.append(state_source[k] - odom[c])
+        controller.append(command[k] - state_source[k])
+
+    def percentiles(values: list[int]) -> dict[str, float]:
+        if not values:
+            return {"p50": float("nan"), "p99": float("nan"), "max": float("nan")}
+        array = np.array(values) / 1e6
+        return {"p50": float(np.percentile(array, 50)), "p99": float(np.percentile(array, 99)),
+                "max": float(array.max())}
+
+    command_ticks = set(command)
+    span = [t for t in ticks if min(command_ticks, default=0) <= t <= max(command_ticks,
+                                                                            default=-1)]
+    missed = sum(t not in command_ticks for t in span)
+    running = [s for s in record["cpu"] if s["clock_ns"] is not None]
+    changing = [s for i, s in enumerate(running)
+                if i == 0 or s["clock_ns"] > running[i - 1]["clock_ns"]]
+    cpu_per_tick: dict[str, float] = {}
+    if len(changing) >= 2:
+        first, last = changing[0], changing[-1]
+        elapsed_ticks = (last["clock_ns"] - first["clock_ns"]) / period_ns
+        for name in FLIGHT_STACK:
+            a, b = first["cpu_ns"].get(name), last["cpu_ns"].get(name)
+            if a is not None and b is not None and elapsed_ticks > 0:
+                cpu_per_tick[name] = (b - a) / elapsed_ticks / 1e3  # µs
+    return {
+        "captures": len(pose), "measured": len(latency), "ambiguous": ambiguous,
+        "unmatched": unmatched, "latency_ms": percentiles(latency),
+        "bridge_ms": percentiles(bridge), "observer_ms": percentiles(observer),
+        "controller_ms": percentiles(controller),
+        "order_violations": order_violations, "causal_checked": len(compared),
+        "causal_violations": causal_violations,
+        "plant_step_late_ms": {"p99": float(np.percentile(jitter_ms, 99)) if jitter_ms.size
+                               else float("nan"),
+                               "max": float(jitter_ms.max()) if jitter_ms.size
+                               else float("nan")},
+        "ticks": int(ticks.size), "commands": len(command), "missed_ticks": missed,
+        "cpu_us_per_tick": cpu_per_tick,
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run-dir", type=Path, required=True)
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    probe(args.run_dir, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
