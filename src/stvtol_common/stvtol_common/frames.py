@@ -8,6 +8,8 @@ body y axis: nose direction in NED = (cos θ, 0, −sin θ).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -42,3 +44,22 @@ def quaternion_to_pitch(quaternion_xyzw: ArrayLike) -> NDArray[np.float64]:
     q = q / scale  # largest component ±1: the squares below cannot overflow or underflow
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.arctan2(2.0 * (w * y - x * z), w * w + x * x - y * y - z * z)
+
+
+# One sample at a time (the nodes, per message): plain floats, the same numbers as the array
+# functions above bit for bit (the same operations in the same order; tested), without their
+# array overhead.
+def pitch_quaternion(pitch: float) -> tuple[float, float, float, float]:
+    """:func:`pitch_to_quaternion` of one pitch θ [rad]: (x, y, z, w)."""
+    half = 0.5 * float(pitch)
+    return (0.0, math.sin(half), 0.0, math.cos(half))
+
+
+def pitch_of(x: float, y: float, z: float, w: float) -> float:
+    """:func:`quaternion_to_pitch` of one quaternion (x, y, z, w) [rad]; ValueError for a zero
+    or NaN one."""
+    scale = max(abs(x), abs(y), abs(z), abs(w))
+    if not scale > 0.0 or math.isnan(x) or math.isnan(y) or math.isnan(z) or math.isnan(w):
+        raise ValueError(f"quaternion {[x, y, z, w]} has zero or NaN norm")
+    x, y, z, w = x / scale, y / scale, z / scale, w / scale
+    return math.atan2(2.0 * (w * y - x * z), w * w + x * x - y * y - z * z)

@@ -178,23 +178,29 @@ class StvtolNode(Node):
         return counts
 
     def create_subscription(self, *args: Any, event_callbacks: Any = None,
+                            decode: Callable[[bytes], Any] | None = None,
                             **kwargs: Any) -> Any:
-        """As :meth:`rclpy.node.Node.create_subscription`; no default event handlers."""
+        """As :meth:`rclpy.node.Node.create_subscription`; no default event handlers.
+
+        ``decode``: the node's own decoder of the raw sample (e.g. :func:`stvtol_common.wire.
+        odometry_fields`) instead of the rosbags message object; a sample it refuses with
+        :class:`~stvtol_common.wire.UndecodableMessageError` is dropped and counted alike."""
         if event_callbacks is None:
             event_callbacks = SubscriptionEventCallbacks(use_default_callbacks=False)
         msg_type, topic, callback, *rest = args
         name = type_name(msg_type)
-        if name in DECODED_TYPES and not kwargs.get("raw", False):
-            callback = self._decoding(topic, name, callback)
+        if decode is not None or (name in DECODED_TYPES and not kwargs.get("raw", False)):
+            callback = self._decoding(topic, name, callback, decode)
             kwargs["raw"] = True
         return super().create_subscription(msg_type, topic,
                                            self._catching_run_finished(callback), *rest,
                                            event_callbacks=event_callbacks, **kwargs)
 
-    def _decoding(self, topic: str, name: str,
-                  callback: Callable[[Any], Any]) -> Callable[[bytes], Any]:
-        """``callback`` fed from raw samples decoded by rosbags (see the module docstring)."""
-        decode = decoder(name)
+    def _decoding(self, topic: str, name: str, callback: Callable[[Any], Any],
+                  decode: Callable[[bytes], Any] | None = None) -> Callable[[bytes], Any]:
+        """``callback`` fed from raw samples decoded by ``decode`` (default: rosbags, see the
+        module docstring)."""
+        decode = decode or decoder(name)
 
         def on_sample(data: bytes) -> Any:
             try:

@@ -60,6 +60,9 @@ class TickClock:
 
     def tick_of(self, stamp: Time) -> int | None:
         """The tick a stamp belongs to, or ``None`` when it is not exactly on a tick."""
-        nanoseconds = stamp_to_nanoseconds(stamp)
+        return self.tick_of_nanoseconds(stamp_to_nanoseconds(stamp))
+
+    def tick_of_nanoseconds(self, nanoseconds: int) -> int | None:
+        """The tick of a stamp given in integer nanoseconds, or ``None`` off the tick grid."""
         tick, remainder = divmod(nanoseconds, self.period_ns)
         return tick if remainder == 0 else None

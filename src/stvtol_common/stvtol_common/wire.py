@@ -201,3 +201,269 @@ def joint_state(stamp: Any, names: list[str], positions: ArrayLike) -> Any:
     return _T["sensor_msgs/msg/JointState"](
         header(stamp, ""), list(names), np.asarray(positions, dtype=np.float64), np.zeros(0),
         np.zeros(0))
+
+
+# -- the flight stack's fast paths ---------------------------------------------------------
+# The bridge, observer and controller run on a vehicle's companion computer at 200 Hz in real
+# time. Building rosbags objects for a whole message (11 nested objects for an Odometry, two
+# 36-element covariance arrays) and serializing them back costs them more than their compiled
+# kernels; so they read the fields they use straight from the CDR (``*_fields`` below, every
+# field's bytes still checked to be there) and publish from a preallocated CDR image of a
+# message whose frame ids and joint names never change (``*Encoder``), writing only the values
+# into it. The bytes are those :func:`encode` makes of the same message (checked when an
+# encoder is built, and tested).
+
+_LITTLE = {True: "<", False: ">"}
+
+
+def _body_start(name: str, data: bytes) -> str:
+    """The struct byte-order prefix of a CDR payload; refuses a foreign header."""
+    little_endian = _ENCAPSULATIONS.get(bytes(data[:2]))
+    if little_endian is None or len(data) < 4:
+        raise UndecodableMessageError(f"{name}: not a CDR payload (header {bytes(data[:4])!r})")
+    return _LITTLE[little_endian]
+
+
+def _aligned(offset: int, size: int) -> int:
+    """``offset`` (in the payload, after its 4-byte encapsulation header) moved up to CDR's
+    natural alignment of a ``size``-byte primitive (counted from the body's start)."""
+    return 4 + (offset - 4 + size - 1) // size * size
+
+
+def _string(data: bytes, offset: int, order: str) -> tuple[str, int]:
+    """A CDR string at ``offset``: (text, offset after it)."""
+    offset = _aligned(offset, 4)
+    (length,) = struct.unpack_from(order + "I", data, offset)
+    start, end = offset + 4, offset + 4 + length
+    if length < 1 or end > len(data) or data[end - 1] != 0:
+        raise ValueError(f"string of {length} bytes at offset {offset} is not NUL-terminated "
+                         "within the payload")
+    return bytes(data[start:end - 1]).decode(), end
+
+
+def _header_fields(data: bytes, order: str) -> tuple[int, str, int]:
+    """(stamp [ns], frame_id, offset after the header) of a message starting with a Header."""
+    sec, nanosec = struct.unpack_from(order + "iI", data, 4)
+    frame_id, offset = _string(data, 12, order)
+    return sec * 1_000_000_000 + nanosec, frame_id, offset
+
+
+def _doubles(data: bytes, offset: int, count: int, order: str) -> tuple[tuple[float, ...], int]:
+    """``count`` float64 at ``offset`` (aligned to 8 when there are any): (values, offset
+    after them)."""
+    if count == 0:
+        return (), offset
+    offset = _aligned(offset, 8)
+    end = offset + 8 * count
+    if end > len(data):
+        raise ValueError(f"{count} doubles at offset {offset} run past {len(data)} bytes")
+    return struct.unpack_from(f"{order}{count}d", data, offset), end
+
+
+def _skip_doubles(data: bytes, offset: int, count: int) -> int:
+    """The offset after ``count`` float64 at ``offset`` (their bytes must be there)."""
+    offset = _aligned(offset, 8)
+    end = offset + 8 * count
+    if end > len(data):
+        raise ValueError(f"{count} doubles at offset {offset} run past {len(data)} bytes")
+    return end
+
+
+def _fields_decoder(name: str, read: Callable[[bytes, str], Any]) -> Callable[[bytes], Any]:
+    """``read`` with a payload's byte order, every failure as :class:`UndecodableMessageError`."""
+
+    def decode(data: bytes) -> Any:
+        order = _body_start(name, data)
+        try:
+            return read(data, order)
+        except (struct.error, UnicodeDecodeError, ValueError, IndexError) as error:
+            raise UndecodableMessageError(f"{name}: {len(data)} bytes do not decode: "
+                                          f"{error}") from error
+
+    return decode
+
+
+def _read_odometry(data: bytes, order: str) -> tuple[int, str, str, tuple[float, ...]]:
+    stamp_ns, frame_id, offset = _header_fields(data, order)
+    child_frame_id, offset = _string(data, offset, order)
+    pose, offset = _doubles(data, offset, 7, order)
+    offset = _skip_doubles(data, offset, 36)
+    twist, offset = _doubles(data, offset, 6, order)
+    _skip_doubles(data, offset, 36)
+    return stamp_ns, frame_id, child_frame_id, pose + twist
+
+
+def _read_imu(data: bytes, order: str) -> tuple[int, str, tuple[float, ...]]:
+    stamp_ns, frame_id, offset = _header_fields(data, order)
+    orientation, offset = _doubles(data, offset, 4, order)
+    offset = _skip_doubles(data, offset, 9)
+    gyro, offset = _doubles(data, offset, 3, order)
+    offset = _skip_doubles(data, offset, 9)
+    accel, offset = _doubles(data, offset, 3, order)
+    _skip_doubles(data, offset, 9)
+    return stamp_ns, frame_id, orientation + gyro + accel
+
+
+def _read_stamped_doubles(count: int) -> Callable[[bytes, str], tuple[int, str, tuple]]:
+    def read(data: bytes, order: str) -> tuple[int, str, tuple[float, ...]]:
+        stamp_ns, frame_id, offset = _header_fields(data, order)
+        values, _ = _doubles(data, offset, count, order)
+        return stamp_ns, frame_id, values
+
+    return read
+
+
+def _read_joint_state(data: bytes, order: str) -> tuple[int, list[str], tuple[float, ...]]:
+    stamp_ns, _, offset = _header_fields(data, order)
+    offset = _aligned(offset, 4)
+    (count,) = struct.unpack_from(order + "I", data, offset)
+    offset += 4
+    names = []
+    for _ in range(count):
+        text, offset = _string(data, offset, order)
+        names.append(text)
+    sequences = []
+    for _ in range(3):  # position, velocity, effort
+        offset = _aligned(offset, 4)
+        (length,) = struct.unpack_from(order + "I", data, offset)
+        values, offset = _doubles(data, offset + 4, length, order)
+        sequences.append(values)
+    return stamp_ns, names, sequences[0]
+
+
+#: (stamp [ns], frame_id, child_frame_id, (position xyz, orientation xyzw, linear xyz,
+#: angular xyz)) of a ``nav_msgs/Odometry`` payload; covariances are checked to be there, not
+#: read. Raises :class:`UndecodableMessageError` like :func:`decoder`.
+odometry_fields = _fields_decoder("nav_msgs/msg/Odometry", _read_odometry)
+#: (stamp [ns], frame_id, (orientation xyzw, angular velocity xyz, linear acceleration xyz))
+#: of a ``sensor_msgs/Imu`` payload.
+imu_fields = _fields_decoder("sensor_msgs/msg/Imu", _read_imu)
+#: (stamp [ns], frame_id, (linear xyz, angular xyz)) of a ``geometry_msgs/AccelStamped``.
+accel_stamped_fields = _fields_decoder("geometry_msgs/msg/AccelStamped",
+                                       _read_stamped_doubles(6))
+#: (stamp [ns], frame_id, (position xyz, orientation xyzw)) of a ``geometry_msgs/PoseStamped``.
+pose_stamped_fields = _fields_decoder("geometry_msgs/msg/PoseStamped", _read_stamped_doubles(7))
+#: The time [ns] of a ``rosgraph_msgs/Clock`` payload.
+clock_fields = _fields_decoder(
+    "rosgraph_msgs/msg/Clock",
+    lambda data, order: (lambda sec, nanosec: sec * 1_000_000_000 + nanosec)(
+        *struct.unpack_from(order + "iI", data, 4)))
+#: (stamp [ns], names, positions) of a ``sensor_msgs/JointState`` (velocity and effort are
+#: checked to be there, not returned).
+joint_state_fields = _fields_decoder("sensor_msgs/msg/JointState", _read_joint_state)
+
+
+class _Image:
+    """A preallocated CDR image of one message: the stamp and float64 runs at fixed offsets."""
+
+    def __init__(self, example: Any, runs: dict[str, tuple[int, int]]) -> None:
+        self.buffer = bytearray(encode(example))
+        self.runs = {key: (struct.Struct(f"<{count}d"), offset)
+                     for key, (offset, count) in runs.items()}
+        self.nonzero: set[str] = set()  # runs put_array has filled with values
+
+    def stamp(self, stamp_ns: int) -> None:
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        struct.pack_into("<iI", self.buffer, 4, sec, nanosec)
+
+    def put(self, key: str, values: Any) -> None:
+        packer, offset = self.runs[key]
+        packer.pack_into(self.buffer, offset, *values)
+
+    def put_array(self, key: str, values: ArrayLike | None) -> None:
+        """A float64 run from an array (None: zeros), copied as little-endian bytes."""
+        packer, offset = self.runs[key]
+        if values is None:
+            if key in self.nonzero:
+                self.buffer[offset:offset + packer.size] = bytes(packer.size)
+                self.nonzero.discard(key)
+        else:
+            self.nonzero.add(key)
+            self.buffer[offset:offset + packer.size] = np.asarray(
+                values, dtype="<f8").reshape(packer.size // 8).tobytes()
+
+    def check(self, made: bytes, reference: Any, what: str) -> None:
+        """Refuse an image whose bytes are not :func:`encode`'s of ``reference``."""
+        if made != encode(reference):
+            raise RuntimeError(f"{what}: the preallocated CDR differs from rosbags' encoding")
+
+
+def _after_header(frame_id: str) -> int:
+    """Payload offset right after a Header with ``frame_id``."""
+    return 12 + 4 + len(frame_id.encode()) + 1
+
+
+class OdometryEncoder:
+    """``nav_msgs/Odometry`` CDR with fixed frame ids: :meth:`encode` writes the stamp, pose,
+    twist and (optionally) covariances into a preallocated image — the bytes :func:`encode`
+    makes of :func:`odometry` with the same arguments."""
+
+    def __init__(self, frame_id: str, child_frame_id: str) -> None:
+        offset = _aligned(_aligned(_after_header(frame_id), 4) + 4
+                          + len(child_frame_id.encode()) + 1, 8)
+        self.frame_id, self.child_frame_id = frame_id, child_frame_id
+        self.image = _Image(odometry(_TIME(0, 0), frame_id, child_frame_id, np.zeros(3),
+                                     np.zeros(4), np.zeros(3), np.zeros(3)),
+                            {"pose": (offset, 7), "pose_covariance": (offset + 56, 36),
+                             "twist": (offset + 344, 6), "twist_covariance": (offset + 392, 36)})
+        values = np.arange(1.0, 87.0) / 7.0
+        self.image.check(self.encode(123_456_789_012, values[:3], values[3:7], values[7:10],
+                                     values[10:13], values[13:49], values[49:85]),
+                         odometry(_TIME(123, 456_789_012), frame_id, child_frame_id,
+                                  values[:3], values[3:7], values[7:10], values[10:13],
+                                  values[13:49], values[49:85]), "Odometry")
+        self.encode(0, np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
+
+    def encode(self, stamp_ns: int, position: ArrayLike, quaternion: ArrayLike,
+               linear: ArrayLike, angular: ArrayLike, pose_covariance: ArrayLike | None = None,
+               twist_covariance: ArrayLike | None = None) -> bytes:
+        """The CDR: position [m], orientation (x, y, z, w), linear [m/s], angular [rad/s];
+        6×6 row-major covariances (default zero)."""
+        image = self.image
+        image.stamp(stamp_ns)
+        image.put("pose", (*_components(position), *_components(quaternion)))
+        image.put("twist", (*_components(linear), *_components(angular)))
+        image.put_array("pose_covariance", pose_covariance)
+        image.put_array("twist_covariance", twist_covariance)
+        return bytes(image.buffer)
+
+
+class AccelStampedEncoder:
+    """``geometry_msgs/AccelStamped`` CDR with a fixed frame id (see :class:`OdometryEncoder`)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.image = _Image(accel_stamped(_TIME(0, 0), frame_id, (0, 0, 0), (0, 0, 0)),
+                            {"accel": (_aligned(_after_header(frame_id), 8), 6)})
+        self.image.check(self.encode(7_000_000_001, (1.5, -2.25, 3e-9), (4.0, 5.5, -6.0)),
+                         accel_stamped(_TIME(7, 1), frame_id, (1.5, -2.25, 3e-9),
+                                       (4.0, 5.5, -6.0)), "AccelStamped")
+
+    def encode(self, stamp_ns: int, linear: ArrayLike, angular: ArrayLike) -> bytes:
+        """The CDR: linear [m/s²] and angular [rad/s²] acceleration."""
+        self.image.stamp(stamp_ns)
+        self.image.put("accel", (*_components(linear), *_components(angular)))
+        return bytes(self.image.buffer)
+
+
+class JointStateEncoder:
+    """``sensor_msgs/JointState`` CDR with fixed joint names, positions only (no velocity, no
+    effort; see :class:`OdometryEncoder`)."""
+
+    def __init__(self, names: list[str]) -> None:
+        offset = _aligned(_after_header(""), 4) + 4
+        for name in names:
+            offset = _aligned(offset, 4) + 4 + len(name.encode()) + 1
+        offset = _aligned(_aligned(offset, 4) + 4, 8)
+        self.names = list(names)
+        zeros = np.zeros(len(names))
+        self.image = _Image(joint_state(_TIME(0, 0), self.names, zeros),
+                            {"position": (offset, len(names))})
+        probe = np.arange(1.0, len(names) + 1.0) / 3.0
+        self.image.check(self.encode(2_000_000_003, probe),
+                         joint_state(_TIME(2, 3), self.names, probe), "JointState")
+
+    def encode(self, stamp_ns: int, positions: ArrayLike) -> bytes:
+        """The CDR: one position per joint, in the names' order."""
+        self.image.stamp(stamp_ns)
+        self.image.put("position", _components(positions))
+        return bytes(self.image.buffer)

@@ -35,3 +35,23 @@ def test_zero_or_nan_quaternion_is_refused_like_scipy(quaternion: list[float]) -
         Rotation.from_quat(quaternion)
     with pytest.raises(ValueError, match="norm"):
         quaternion_to_pitch(quaternion)
+
+
+def test_the_one_sample_functions_are_the_array_functions_bit_for_bit() -> None:
+    from stvtol_common.frames import pitch_of, pitch_quaternion
+
+    rng = np.random.default_rng(17)
+    pitches = np.concatenate([rng.uniform(-np.pi, np.pi, 5000), np.pi / 2 + rng.normal(
+        scale=0.1, size=5000), [0.0, np.pi, -np.pi, np.pi / 2]])
+    quaternions = np.concatenate([rng.standard_normal((5000, 4)),
+                                  pitch_to_quaternion(pitches[:5000])
+                                  + rng.normal(scale=1e-3, size=(5000, 4))])
+    for pitch in pitches:
+        assert pitch_quaternion(pitch) == tuple(pitch_to_quaternion(pitch).tolist())
+    for q in quaternions:
+        assert pitch_of(*q.tolist()) == float(quaternion_to_pitch(q))
+    for bad in ((0.0, 0.0, 0.0, 0.0), (np.nan, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0, np.nan)):
+        with pytest.raises(ValueError, match="zero or NaN norm"):
+            pitch_of(*bad)
+        with pytest.raises(ValueError, match="zero or NaN norm"):
+            quaternion_to_pitch(bad)

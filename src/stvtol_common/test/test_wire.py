@@ -167,3 +167,115 @@ def test_built_messages_encode_like_the_rclpy_message():
     built = wire.odometry(_stamp(7, 0), "map_ned", "base_link_frd", (0, 0, -1.0), (0, 0, 0, 1),
                           (0, 0, 0), (0, 0.25, 0))
     assert wire.encode(built) == bytes(serialize_message(rclpy_odom))
+
+
+# -- the flight stack's fast paths: the same fields and the same bytes ----------------------
+def _fields_of(message_type: type, decoded: object) -> tuple:
+    """What the ``*_fields`` decoder of ``message_type`` must return, read off the rosbags
+    object ``decoded``."""
+    from stvtol_common.timing import stamp_to_nanoseconds
+
+    stamp = stamp_to_nanoseconds(decoded.header.stamp)
+    frame = decoded.header.frame_id
+    if message_type is Odometry:
+        p, o = decoded.pose.pose.position, decoded.pose.pose.orientation
+        v, w = decoded.twist.twist.linear, decoded.twist.twist.angular
+        return stamp, frame, decoded.child_frame_id, (p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.x,
+                                                      v.y, v.z, w.x, w.y, w.z)
+    if message_type is Imu:
+        o, g, a = decoded.orientation, decoded.angular_velocity, decoded.linear_acceleration
+        return stamp, frame, (o.x, o.y, o.z, o.w, g.x, g.y, g.z, a.x, a.y, a.z)
+    if message_type is AccelStamped:
+        lin, ang = decoded.accel.linear, decoded.accel.angular
+        return stamp, frame, (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
+    if message_type is PoseStamped:
+        p, o = decoded.pose.position, decoded.pose.orientation
+        return stamp, frame, (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
+    return stamp, list(decoded.name), tuple(decoded.position.tolist())
+
+
+FAST = {Odometry: "odometry_fields", Imu: "imu_fields", AccelStamped: "accel_stamped_fields",
+        PoseStamped: "pose_stamped_fields", JointState: "joint_state_fields"}
+
+
+@pytest.mark.parametrize("message_type", list(FAST), ids=lambda t: t.__name__)
+def test_field_decoders_read_what_rosbags_decodes_in_both_byte_orders(message_type):
+    from stvtol_common import wire
+
+    rng = np.random.default_rng(11)
+    fast, slow = getattr(wire, FAST[message_type]), decoder(type_name(message_type))
+    for count in range(8):
+        message = message_type()
+        _fill(message, rng)
+        if message_type is JointState:  # names of every length, empty and full sequences
+            message.name = ["j" * (i + count) for i in range(count % 5)]
+            message.position = rng.normal(size=count % 5).tolist()
+            message.velocity = rng.normal(size=count % 3).tolist()
+        data = bytes(serialize_message(message))
+        decoded = slow(data)
+        assert fast(data) == _fields_of(message_type, decoded)
+        big = bytes(TYPESTORE.serialize_cdr(decoded, type_name(message_type),
+                                            little_endian=False))
+        assert big[:2] == b"\x00\x00"
+        assert fast(big) == _fields_of(message_type, decoded)
+        assert fast(data + bytes(8)) == fast(data)  # trailing alignment bytes are accepted
+
+
+@pytest.mark.parametrize("message_type", list(FAST), ids=lambda t: t.__name__)
+def test_field_decoders_refuse_truncated_and_foreign_payloads_with_the_type(message_type):
+    from stvtol_common import wire
+
+    fast = getattr(wire, FAST[message_type])
+    message = message_type()
+    if message_type is JointState:
+        message.name, message.position = ["a", "b"], [1.0, 2.0]
+    data = bytes(serialize_message(message))
+    name = type_name(message_type)
+    for cut in (5, 12, len(data) // 2, len(data) - 9):
+        with pytest.raises(UndecodableMessageError, match=f"{name}: .* do not decode"):
+            fast(data[:cut])
+    with pytest.raises(UndecodableMessageError, match=f"{name}: not a CDR payload"):
+        fast(b"\x07\x07" + data[2:])
+    with pytest.raises(UndecodableMessageError, match="not a CDR payload"):
+        fast(b"")
+    bad_string = bytearray(data)
+    bad_string[12:16] = (10**6).to_bytes(4, "little")  # frame_id length past the end
+    with pytest.raises(UndecodableMessageError, match="do not decode"):
+        fast(bytes(bad_string))
+
+
+def test_clock_fields_is_the_clock_time():
+    from rosgraph_msgs.msg import Clock
+
+    from stvtol_common import wire
+
+    data = bytes(serialize_message(Clock(clock=_stamp(12, 345))))
+    assert wire.clock_fields(data) == 12_000_000_345
+    with pytest.raises(UndecodableMessageError, match="rosgraph_msgs/msg/Clock"):
+        wire.clock_fields(data[:7])
+
+
+@pytest.mark.parametrize("frames", [("map_ned", "base_link_frd"), ("map_ned", "map_ned"),
+                                    ("", "x"), ("world_frame", "")])
+def test_encoders_make_the_bytes_of_the_builders(frames):
+    # Every value written into the preallocated image, then covariances left out again: the
+    # bytes stay encode(builder)'s (no value of an earlier message survives in the image).
+    from stvtol_common import wire
+
+    rng = np.random.default_rng(5)
+    odometry = wire.OdometryEncoder(*frames)
+    accel = wire.AccelStampedEncoder(frames[0])
+    names = ["left_servo", "right_servo", "left_motor", "right_motor"]
+    joints = wire.JointStateEncoder(names)
+    for count in range(6):
+        v = rng.normal(size=86) * 10.0 ** rng.integers(-300, 300)
+        stamp_ns = int(rng.integers(0, 2**31)) * 1_000_000_000 + int(rng.integers(0, 10**9))
+        stamp = _stamp(*divmod(stamp_ns, 1_000_000_000))
+        covariances = (v[13:49].reshape(6, 6), v[49:85]) if count % 2 else (None, None)
+        assert odometry.encode(stamp_ns, v[:3], v[3:7], v[7:10], v[10:13], *covariances) == \
+            wire.encode(wire.odometry(stamp, *frames, v[:3], v[3:7], v[7:10], v[10:13],
+                                      *covariances))
+        assert accel.encode(stamp_ns, v[:3], tuple(v[3:6])) == \
+            wire.encode(wire.accel_stamped(stamp, frames[0], v[:3], v[3:6]))
+        assert joints.encode(stamp_ns, v[:4]) == wire.encode(wire.joint_state(stamp, names,
+                                                                              v[:4]))

@@ -27,6 +27,7 @@ level WARN/STALE on ``/stvtol/controller/status``. Recovery is automatic on fres
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -39,12 +40,13 @@ from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
+from stvtol_common import wire
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
-from stvtol_common.timing import TickClock, stamp_to_nanoseconds
+from stvtol_common.timing import TickClock
 from stvtol_control.allocation import ActuatorLimits
 from stvtol_control.controller import (
     CONTROL_LAWS,
@@ -54,18 +56,18 @@ from stvtol_control.controller import (
 )
 from stvtol_control.esmc import EsmcGains, SingularInputMatrixError
 from stvtol_control.lateral import LateralGains, LateralPositionGains, attitude_with_roll_yaw
-from stvtol_control.messages import (
-    estimate_from_state,
-    joint_state,
-    measurement_from_odometry,
-    state_odometry,
-)
+from stvtol_control.messages import ControlEncoders, estimate_from_fields, measurement_from_fields
 from stvtol_control.model import ChannelModel
 from stvtol_control.position_loop import DEFAULT_BANDWIDTH, PositionLoopGains
 from stvtol_control.tick_gate import TIMEOUT_POLL_S, OdomSchedule
 from stvtol_dynamics.parameters import load_vehicle_parameters
 
 LOG_THROTTLE_S = 2.0
+
+
+def _finite(values: np.ndarray) -> bool:
+    """Every element of a small 1-D array finite (cheaper than ``np.isfinite`` on a few)."""
+    return all(map(math.isfinite, values.tolist()))
 
 PARAMETERS = (
     ParamSpec("law", "esmc", "Inner law: esmc (needs the observer) or pid; switchable at "
@@ -202,18 +204,25 @@ class ControllerNode(StvtolNode):
         self.counters = {"commands": 0, "safe_output_ticks": 0, "odom_missing": 0,
                          "odom_rejected": 0, "input_rejected": 0, "singular_b": 0,
                          "setpoint_rejected": 0, "lateral_limited_ticks": 0}
+        self.required = self._required()  # recomputed when the law changes
+        self.encoders = ControlEncoders()
         lockstep = cfg["lockstep"]
         reliable = lockstep_qos()
         sensor = stream_qos(lockstep, sensor_like=True)
+        # Every input is read straight from its CDR (stvtol_common.wire's fast paths): the
+        # callbacks get (stamp [ns], frame_id, …, values) tuples.
         self.create_subscription(Odometry, "/stvtol/observer/state",
-                                 lambda m: self._on_trigger("state", m), reliable)
+                                 lambda m: self._on_trigger("state", m), reliable,
+                                 decode=wire.odometry_fields)
         self.create_subscription(AccelStamped, "/stvtol/observer/disturbance",
-                                 lambda m: self._on_trigger("disturbance", m), reliable)
+                                 lambda m: self._on_trigger("disturbance", m), reliable,
+                                 decode=wire.accel_stamped_fields)
         self.create_subscription(Imu, "/stvtol/imu", lambda m: self._on_trigger("imu", m),
-                                 sensor)
+                                 sensor, decode=wire.imu_fields)
         self.create_subscription(Odometry, cfg["odom_topic"], self._on_odom,
-                                 reliable if lockstep else sensor)
-        self.create_subscription(PoseStamped, "/stvtol/setpoint", self._on_setpoint, reliable)
+                                 reliable if lockstep else sensor, decode=wire.odometry_fields)
+        self.create_subscription(PoseStamped, "/stvtol/setpoint", self._on_setpoint, reliable,
+                                 decode=wire.pose_stamped_fields)
         self.command_pub = self.create_publisher(JointState, "/stvtol/actuators/command",
                                                  reliable)
         self.reference_pub = self.create_publisher(Odometry, "/stvtol/controller/reference",
@@ -244,6 +253,7 @@ class ControllerNode(StvtolNode):
             if p.name == "law" and p.value != self.core.law:
                 inputs = self._inputs(None, None, None) if self.latest is not None else None
                 self.core.set_law(p.value, inputs)
+                self.required = self._required()
                 self.get_logger().info(f"control law now {p.value}")
 
     # -- inputs ----------------------------------------------------------------------------
@@ -267,29 +277,31 @@ class ControllerNode(StvtolNode):
             streams += ("setpoint",)  # the tick's own target: deterministic in any process layout
         return streams
 
-    def _on_trigger(self, stream: str, message: Any) -> None:
+    def _on_trigger(self, stream: str, fields: tuple) -> None:
         # Every trigger stream is kept per tick (not only the current law's), so a runtime law
         # switch between the arrival of a tick's inputs and its processing cannot stall it;
-        # _process drops the slots of processed ticks.
-        tick = self.tick_clock.tick_of(message.header.stamp)
+        # _process drops the slots of processed ticks. fields[0] is the stamp [ns], fields[-1]
+        # the values (stvtol_common.wire's *_fields).
+        tick = self.tick_clock.tick_of_nanoseconds(fields[0])
         if tick is None:
             self._count("input_rejected", f"{stream} stamp off the tick grid")
             return
         if tick < self.next_tick:
             # Late for a tick already answered: an error only if the tick needed it (the
             # observer's d̂ of a PID tick, say, is not).
-            if stream in self._required():
+            if stream in self.required:
                 self._count("input_rejected", f"{stream} stamp late (tick {tick} answered)")
             return
         slot = self.pending.setdefault(tick, {})
         self.pending_since.setdefault(tick, time.monotonic())
-        slot[stream] = message
+        slot[stream] = fields[-1]
         self._process()
 
-    def _on_odom(self, message: Odometry) -> None:
-        stamp_ns = stamp_to_nanoseconds(message.header.stamp)
+    def _on_odom(self, fields: tuple) -> None:
+        """``fields``: :func:`stvtol_common.wire.odometry_fields` of the sample."""
+        stamp_ns, _, child_frame_id, values = fields
         try:
-            measurement = measurement_from_odometry(message, stamp_ns)
+            measurement = measurement_from_fields(stamp_ns, child_frame_id, values)
         except ValueError as error:
             self._count("odom_rejected", f"odometry rejected: {error}")
             return
@@ -298,21 +310,21 @@ class ControllerNode(StvtolNode):
         self.odom_stamps.add(stamp_ns)
         self._process()
 
-    def _on_setpoint(self, message: PoseStamped) -> None:
-        p = message.pose.position
-        target = np.array([p.x, p.y, p.z], dtype=float)
+    def _on_setpoint(self, fields: tuple) -> None:
+        """``fields``: :func:`stvtol_common.wire.pose_stamped_fields` of the sample."""
+        target = np.array(fields[2][:3], dtype=float)
         if not np.all(np.isfinite(target)):
             self._count("setpoint_rejected", f"setpoint not finite: {target.tolist()}")
             return
-        if "setpoint" in self._required():
-            self._on_trigger("setpoint", message)  # applied when its tick is processed
+        if "setpoint" in self.required:
+            self._on_trigger("setpoint", fields)  # applied when its tick is processed
         else:
             self.setpoint = target
 
     # -- processing ------------------------------------------------------------------------
     def _ready(self, tick: int) -> bool:
         slot = self.pending.get(tick, {})
-        if any(name not in slot for name in self._required()):
+        if any(name not in slot for name in self.required):
             return False
         capture = self.schedule.expected_capture_tick(tick)
         if self.config["lockstep"] and capture is not None:
@@ -332,11 +344,13 @@ class ControllerNode(StvtolNode):
             self.pending_since.pop(tick, None)
             self._control(tick, slot)
             self.next_tick = tick + 1
-            oldest_kept_ns = tick * self.tick_clock.period_ns - 10**9
-            self.odom_stamps = {s for s in self.odom_stamps if s > oldest_kept_ns}
-        for old in [k for k in self.pending if k < self.next_tick]:
-            del self.pending[old]
-            self.pending_since.pop(old, None)
+            if tick % 200 == 0:  # a stamp older than a second is never waited for again
+                oldest_kept_ns = tick * self.tick_clock.period_ns - 10**9
+                self.odom_stamps = {s for s in self.odom_stamps if s > oldest_kept_ns}
+        if self.pending and min(self.pending) < self.next_tick:
+            for old in [k for k in self.pending if k < self.next_tick]:
+                del self.pending[old]
+                self.pending_since.pop(old, None)
 
     def _inputs(self, estimate: Any, disturbance: Any, gyro_q: float | None,
                 gyro: np.ndarray | None = None) -> ControllerInputs:
@@ -359,10 +373,8 @@ class ControllerNode(StvtolNode):
 
     def _control(self, tick: int, slot: Mapping[str, Any]) -> None:
         if "setpoint" in slot:
-            p = slot["setpoint"].pose.position
-            self.setpoint = np.array([p.x, p.y, p.z], dtype=float)
+            self.setpoint = np.array(slot["setpoint"][:3], dtype=float)
         now_ns = tick * self.tick_clock.period_ns
-        stamp = self.tick_clock.stamp(tick)
         reason = None
         if self.latest is None:
             reason = "no odometry received yet"
@@ -375,24 +387,25 @@ class ControllerNode(StvtolNode):
             try:
                 estimate = disturbance = None
                 gyro_q = gyro = None
+                # Imu values: orientation (4), angular velocity (3), linear acceleration (3);
+                # AccelStamped: linear (3), angular (3).
                 if self.six_dof:
-                    w = slot["imu"].angular_velocity
-                    gyro = np.array([w.x, w.y, w.z], dtype=float)
-                    if not np.all(np.isfinite(gyro)):
+                    gyro = np.array(slot["imu"][4:7], dtype=float)
+                    if not _finite(gyro):
                         raise ValueError(f"gyro rates are not finite: {gyro.tolist()}")
-                required = self._required()
+                required = self.required
                 if "state" in required:
-                    estimate, _ = estimate_from_state(slot["state"])
-                    if not np.all(np.isfinite(estimate)):
+                    estimate, _ = estimate_from_fields(slot["state"])
+                    if not _finite(estimate):
                         raise ValueError("observer estimate is not finite")
                 if "disturbance" in required:
-                    a = slot["disturbance"].accel
-                    disturbance = np.array([a.angular.y, a.linear.z])
-                    if not np.all(np.isfinite(disturbance)):
+                    accel = slot["disturbance"]
+                    disturbance = np.array([accel[4], accel[2]])
+                    if not _finite(disturbance):
                         raise ValueError("observer estimate is not finite")
                 if "imu" in required:
-                    gyro_q = float(slot["imu"].angular_velocity.y)
-                    if not np.isfinite(gyro_q):
+                    gyro_q = float(slot["imu"][5])
+                    if not math.isfinite(gyro_q):
                         raise ValueError("gyro rate is not finite")
                 output = self.core.step(self._inputs(estimate, disturbance, gyro_q, gyro))
             except SingularInputMatrixError as error:
@@ -400,19 +413,18 @@ class ControllerNode(StvtolNode):
                 reason = str(error)
             except ValueError as error:
                 reason = f"bad input: {error}"
-        if output is not None and np.all(np.isfinite(output.command)):
+        if output is not None and _finite(output.command):
             command = output.command
             self.has_valid_command = True
-            ref = output.reference
-            reference = state_odometry(stamp, ref[0], ref[1], ref[2], ref[3], ref[4], ref[5])
+            ref = output.reference.tolist()
+            y_d, attitude = 0.0, None
             if output.lateral_reference is not None:
                 y_d, roll_r, yaw_r = (float(v) for v in output.lateral_reference)
-                reference.pose.pose.position.y = y_d
-                o = reference.pose.pose.orientation
-                o.x, o.y, o.z, o.w = (float(v) for v in
-                                      attitude_with_roll_yaw(ref[4], roll_r, yaw_r))
+                attitude = [float(v) for v in attitude_with_roll_yaw(ref[4], roll_r, yaw_r)]
                 if np.any(output.lateral_limited):
                     self.counters["lateral_limited_ticks"] += 1
+            reference = self.encoders.state(now_ns, ref[0], ref[1], ref[2], ref[3], ref[4],
+                                            ref[5], y=y_d, quaternion=attitude)
         else:
             reason = reason or "non-finite command"
             command = self.core.last_command  # held: last valid command (or the trim)
@@ -420,14 +432,14 @@ class ControllerNode(StvtolNode):
             self.get_logger().warning(f"tick {tick}: safe output (last valid command held): "
                                       f"{reason}", throttle_duration_sec=LOG_THROTTLE_S)
         # The command first: the plant's next tick waits for it, nothing waits for the reference.
-        self.command_pub.publish(joint_state(stamp, command))
+        self.command_pub.publish(self.encoders.command(now_ns, command))
         if reference is not None:
             self.reference_pub.publish(reference)
         self.counters["commands"] += 1
         safe = reason is not None
         if safe != self.safe_active or tick % 200 == 0:
             self.safe_active = safe
-            self._publish_status(stamp, reason)
+            self._publish_status(self.tick_clock.stamp(tick), reason)
 
     def _publish_status(self, stamp: object, reason: str | None) -> None:
         status = DiagnosticStatus(name="stvtol/controller", hardware_id=self.core.law)

@@ -28,19 +28,19 @@ from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
+from stvtol_common import wire
 from stvtol_common.entry import run_node
 from stvtol_common.frames import MAP_NED
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
-from stvtol_common.timing import TickClock, stamp_to_nanoseconds
+from stvtol_common.timing import TickClock
 from stvtol_control.allocation import longitudinal_of
 from stvtol_control.gains import ObserverStabilityError
 from stvtol_control.messages import (
-    command_from_joint_state,
-    disturbance_message,
-    measurement_from_odometry,
-    state_odometry,
+    ControlEncoders,
+    command_from_positions,
+    measurement_from_fields,
 )
 from stvtol_control.model import ChannelModel
 from stvtol_control.observers import OBSERVER_KINDS, Observer, ObserverConfig, make_observer
@@ -107,13 +107,16 @@ class ObserverNode(StvtolNode):
                          "odom_missing": 0, "odom_rejected": 0, "command_rejected": 0,
                          "command_missing": 0, "imu_rejected": 0, "stale_ticks": 0}
         self.stale = True
+        self.encoders = ControlEncoders()
         qos = stream_qos(cfg["lockstep"], sensor_like=True)
         reliable = lockstep_qos()
-        self.create_subscription(Imu, "/stvtol/imu", self._on_imu, qos)
+        # Per-tick inputs read straight from their CDR (stvtol_common.wire's fast paths).
+        self.create_subscription(Imu, "/stvtol/imu", self._on_imu, qos, decode=wire.imu_fields)
         self.create_subscription(Odometry, cfg["odom_topic"], self._on_odom,
-                                 reliable if cfg["lockstep"] else qos)
+                                 reliable if cfg["lockstep"] else qos,
+                                 decode=wire.odometry_fields)
         self.create_subscription(JointState, "/stvtol/actuators/command", self._on_command,
-                                 reliable)
+                                 reliable, decode=wire.joint_state_fields)
         self.state_pub = self.create_publisher(Odometry, "/stvtol/observer/state", reliable)
         self.disturbance_pub = self.create_publisher(AccelStamped,
                                                      "/stvtol/observer/disturbance", reliable)
@@ -160,19 +163,23 @@ class ObserverNode(StvtolNode):
         self.get_logger().warning(f"{message} [{key}={self.counters[key]}]",
                                   throttle_duration_sec=LOG_THROTTLE_S)
 
-    def _on_imu(self, message: Imu) -> None:
-        tick = self.tick_clock.tick_of(message.header.stamp)
+    def _on_imu(self, fields: tuple) -> None:
+        """``fields``: :func:`stvtol_common.wire.imu_fields` of the sample (only its stamp is
+        used: the tick's trigger)."""
+        stamp_ns = fields[0]
+        tick = self.tick_clock.tick_of_nanoseconds(stamp_ns)
         if tick is None or tick < self.next_tick or tick in self.pending:
-            self._count("imu_rejected", f"imu stamp {stamp_to_nanoseconds(message.header.stamp)}"
-                        " ns is off the tick grid, late or repeated")
+            self._count("imu_rejected", f"imu stamp {stamp_ns} ns is off the tick grid, late or "
+                        "repeated")
             return
         self.pending[tick] = time.monotonic()
         self._process()
 
-    def _on_odom(self, message: Odometry) -> None:
-        stamp_ns = stamp_to_nanoseconds(message.header.stamp)
+    def _on_odom(self, fields: tuple) -> None:
+        """``fields``: :func:`stvtol_common.wire.odometry_fields` of the sample."""
+        stamp_ns, _, child_frame_id, values = fields
         try:
-            measurement = measurement_from_odometry(message, stamp_ns)
+            measurement = measurement_from_fields(stamp_ns, child_frame_id, values)
         except ValueError as error:
             self._count("odom_rejected", f"odometry rejected: {error}")
             return
@@ -183,10 +190,12 @@ class ObserverNode(StvtolNode):
         self.odometry[stamp_ns] = measurement
         self._process()
 
-    def _on_command(self, message: JointState) -> None:
-        tick = self.tick_clock.tick_of(message.header.stamp)
+    def _on_command(self, fields: tuple) -> None:
+        """``fields``: :func:`stvtol_common.wire.joint_state_fields` of the sample."""
+        stamp_ns, names, positions = fields
+        tick = self.tick_clock.tick_of_nanoseconds(stamp_ns)
         try:
-            command = command_from_joint_state(message)
+            command = command_from_positions(names, positions)
         except ValueError as error:
             self._count("command_rejected", f"command rejected: {error}")
             return
@@ -227,8 +236,9 @@ class ObserverNode(StvtolNode):
             command = self.trim_command
         else:
             command = self.commands.pop(tick - 1, self.last_command)
-        for old in [k for k in self.commands if k < tick - 1]:
-            del self.commands[old]
+        if len(self.commands) > 1:  # none older than the previous tick's is ever used
+            for old in [k for k in self.commands if k < tick - 1]:
+                del self.commands[old]
         now_ns = tick * self.tick_clock.period_ns
         y = np.full(2, np.nan)
         horizontal = rates = None
@@ -244,7 +254,8 @@ class ObserverNode(StvtolNode):
                 self.counters["predict_only"] += 1
         else:
             self.counters["predict_only"] += 1
-        self.odometry = {k: v for k, v in self.odometry.items() if k > self.used_stamp_ns}
+        if self.odometry and min(self.odometry) <= self.used_stamp_ns:
+            self.odometry = {k: v for k, v in self.odometry.items() if k > self.used_stamp_ns}
         age = None if self.latest is None else (now_ns - self.latest.stamp_ns) * 1e-9
         stale = age is None or age > self.config["odom_timeout_s"]
         if stale:
@@ -253,15 +264,15 @@ class ObserverNode(StvtolNode):
         # the trim command of tick 0): stvtol_control.observers.
         estimate, disturbance = self.observer.update(y, longitudinal_of(command), self.dt,
                                                      horizontal, rates)
-        stamp = self.tick_clock.stamp(tick)
-        h = self.observer.horizontal
-        self.disturbance_pub.publish(disturbance_message(stamp, disturbance[0], disturbance[1]))
-        self.state_pub.publish(state_odometry(stamp, h[0], estimate[1], h[1], estimate[3],
-                                              estimate[0], estimate[2]))
+        h = self.observer.horizontal.tolist()
+        d_q, d_w = disturbance.tolist()
+        theta, z, q, w = estimate.tolist()
+        self.disturbance_pub.publish(self.encoders.disturbance(now_ns, d_q, d_w))
+        self.state_pub.publish(self.encoders.state(now_ns, h[0], z, h[1], w, theta, q))
         self.counters["estimates"] += 1
         if stale != self.stale or tick % 200 == 0:
             self.stale = stale
-            self._publish_status(stamp, age)
+            self._publish_status(self.tick_clock.stamp(tick), age)
 
     def _publish_status(self, stamp: object, age: float | None) -> None:
         status = DiagnosticStatus(name="stvtol/observer", hardware_id=self.observer.kind)

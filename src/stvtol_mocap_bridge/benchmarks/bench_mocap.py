@@ -79,22 +79,20 @@ def bench_estimator(samples: int) -> float:
 
 
 def bench_nodes(samples: int) -> dict[str, float]:
-    """Seconds per tick of the bridge's callbacks (``/clock``, then the pose, as in lockstep) and
-    of the emulator's ground-truth callback, each with its publisher replaced by a list (no
-    encoding, no DDS); and of the encoding of what they published (``wire.encode``)."""
+    """Seconds per tick of the bridge's callbacks (``/clock``, then the pose, as in lockstep;
+    from the fields its decoders read, its odometry encoded by its preallocated image) and of
+    the emulator's ground-truth callback (no encoding), each with its publisher replaced by a
+    list (no DDS); and of the encoding of what the emulator published (``wire.encode``)."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
     from rclpy.parameter import Parameter
-    from rosgraph_msgs.msg import Clock
 
     from stvtol_mocap_bridge.bridge_node import MocapBridgeNode
     from stvtol_mocap_bridge.emulator_node import MocapEmulatorNode
 
-    pose_decode = wire.decoder("geometry_msgs/msg/PoseStamped")
     odom_decode = wire.decoder("nav_msgs/msg/Odometry")
-    poses = [(Clock(clock=nanoseconds_to_stamp(stamp)),  # /clock arrives as an rclpy message
-              pose_decode(wire.encode(wire.pose_stamped(nanoseconds_to_stamp(stamp), "world",
-                                                        position, quaternion))))
+    poses = [(stamp, wire.pose_stamped_fields(wire.encode(wire.pose_stamped(
+              nanoseconds_to_stamp(stamp), "world", position, quaternion))))
              for stamp, position, quaternion in mocap_stream(samples)]
     truths = [odom_decode(wire.encode(wire.odometry(
         nanoseconds_to_stamp(k * PERIOD_NS), "map_ned", "base_link_frd", *hover_truth(k),
@@ -111,12 +109,11 @@ def bench_nodes(samples: int) -> dict[str, float]:
             bridge._on_clock(messages[0])
             bridge._on_pose(messages[1])
 
-        figures = {"bridge _on_clock + _on_pose (no encode)": per_call(bridge_tick, poses)}
-        odometry = encoded[1:]
+        figures = {"bridge _on_clock + _on_pose (with its encoding)": per_call(bridge_tick,
+                                                                               poses)}
         encoded.clear()
         figures["mocap_emulator _on_ground_truth (no encode)"] = per_call(
             emulator._on_ground_truth, truths)
-        figures["  wire.encode of the odometry"] = per_call(wire.encode, odometry)
         figures["  wire.encode of the pose"] = per_call(wire.encode, encoded)
         bridge.destroy_node()
         emulator.destroy_node()

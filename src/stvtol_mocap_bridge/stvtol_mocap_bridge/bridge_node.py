@@ -32,7 +32,7 @@ from stvtol_common.frames import BASE_LINK_FRD, MAP_NED
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, attach_validator, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
-from stvtol_common.timing import nanoseconds_to_stamp, stamp_to_nanoseconds
+from stvtol_common.timing import nanoseconds_to_stamp
 from stvtol_mocap_bridge.pose_estimator import (
     EstimatorConfig,
     MocapPoseEstimator,
@@ -153,19 +153,23 @@ class MocapBridgeNode(StvtolNode):
         self._reported_rejected = 0
         self._reported_dropouts = 0
         self.odom_published = 0
+        self._odometry_encoder = wire.OdometryEncoder(MAP_NED, BASE_LINK_FRD)
 
         lockstep = bool(values["lockstep"])
         self._odom_pub = self.create_publisher(
             Odometry, values["odom_topic"], stream_qos(lockstep, sensor_like=False))
         self._status_pub = self.create_publisher(
             DiagnosticArray, values["status_topic"], lockstep_qos(depth=100))
+        # Both inputs are read straight from their CDR (stvtol_common.wire's fast paths).
         self.create_subscription(
-            PoseStamped, self.pose_topic, self._on_pose, stream_qos(lockstep, sensor_like=True))
+            PoseStamped, self.pose_topic, self._on_pose, stream_qos(lockstep, sensor_like=True),
+            decode=wire.pose_stamped_fields)
         if self._use_sim_time:
             # Best effort matches reliable and best-effort /clock publishers alike.
             self.create_subscription(
                 Clock, "/clock", self._on_clock,
-                QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+                QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
+                decode=wire.clock_fields)
         else:
             check_period = min(values["stale_timeout_s"] / 4.0, values["status_period_s"])
             self.create_timer(check_period, self._on_wall_timer)
@@ -198,8 +202,8 @@ class MocapBridgeNode(StvtolNode):
             return self._last_clock_ns
         return self.get_clock().now().nanoseconds
 
-    def _on_clock(self, msg: Clock) -> None:
-        now_ns = stamp_to_nanoseconds(msg.clock)
+    def _on_clock(self, now_ns: int) -> None:
+        """``now_ns``: the ``/clock`` time [ns] (:func:`stvtol_common.wire.clock_fields`)."""
         if self._last_clock_ns is not None and now_ns < self._last_clock_ns:
             self.get_logger().warning(
                 f"/clock jumped back {self._last_clock_ns - now_ns} ns; status timing restarted")
@@ -220,11 +224,10 @@ class MocapBridgeNode(StvtolNode):
             self.publish_status(now_ns)
 
     # ---- data -------------------------------------------------------------------------
-    def _on_pose(self, msg: PoseStamped) -> None:
-        stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
-        position = (msg.pose.position.x, msg.pose.position.y, msg.pose.position.z)
-        o = msg.pose.orientation
-        quaternion = (o.x, o.y, o.z, o.w)
+    def _on_pose(self, fields: tuple) -> None:
+        """``fields``: :func:`stvtol_common.wire.pose_stamped_fields` of the sample."""
+        stamp_ns, _, values = fields
+        position, quaternion = values[:3], values[3:]
         verdict, estimate = self.estimator.update(stamp_ns, position, quaternion)
         if estimate is None:
             self.get_logger().warning(
@@ -237,7 +240,7 @@ class MocapBridgeNode(StvtolNode):
             self.get_logger().warning(
                 f"{self.pose_topic}: filter re-initialised after a gap longer than "
                 f"{self.estimator.config.reset_gap_s} s", throttle_duration_sec=1.0)
-        self._odom_pub.publish(self._odometry(msg.header.stamp, estimate))
+        self._odom_pub.publish(self._odometry(stamp_ns, estimate))
         self.odom_published += 1
         now_ns = self._now_ns()
         change = self.health.record_accepted(stamp_ns, now_ns)
@@ -245,17 +248,17 @@ class MocapBridgeNode(StvtolNode):
             self._log_transition(change, now_ns)
             self.publish_status(now_ns)
 
-    def _odometry(self, stamp: object, estimate: PoseEstimate) -> object:
-        """nav_msgs/Odometry (a :mod:`stvtol_common.wire` object): NED pose with its 6×6
-        covariance, FRD body velocity [m/s] and rates [rad/s] with theirs."""
+    def _odometry(self, stamp_ns: int, estimate: PoseEstimate) -> bytes:
+        """nav_msgs/Odometry's CDR (:class:`stvtol_common.wire.OdometryEncoder`): NED pose with
+        its 6×6 covariance, FRD body velocity [m/s] and rates [rad/s] with theirs."""
         filtered = self._values["pose_output"] == "filtered"
         position = estimate.filtered_position_ned if filtered else estimate.position_ned
         quaternion = (estimate.filtered_quaternion_frd_ned if filtered
                       else estimate.quaternion_frd_ned)
         covariance = estimate.filtered_pose_covariance if filtered else estimate.pose_covariance
-        return wire.odometry(stamp, MAP_NED, BASE_LINK_FRD, position, quaternion,
-                             estimate.velocity_body, estimate.angular_rate_body,
-                             covariance, estimate.twist_covariance)
+        return self._odometry_encoder.encode(stamp_ns, position, quaternion,
+                                             estimate.velocity_body, estimate.angular_rate_body,
+                                             covariance, estimate.twist_covariance)
 
     # ---- diagnostics ------------------------------------------------------------------
     def _log_transition(self, state: StreamState, now_ns: int) -> None:
