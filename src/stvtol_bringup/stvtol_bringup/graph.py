@@ -43,9 +43,10 @@ class NodeSpec:
     node_class: str  # "module:Class"
     inputs: Inputs  # parameters → the topics the node subscribes to
     #: When the runner sets ``use_sim_time``: "always", "realtime" (only in real-time mode) or
-    #: "never" (the plant, which owns time). In lockstep a node that ticks on message stamps
-    #: and never reads its node clock is left on system time: rclpy's TimeSource would
-    #: otherwise take every /clock message (one Python callback per tick in that process).
+    #: "never" (the plant, which owns time, and the nodes that tick on message stamps and never
+    #: read their node clock — the mocap emulator, observer and controller: their waits use the
+    #: steady clock). Such a node is left on system time: rclpy's TimeSource would otherwise
+    #: take every /clock message (one more delivery per tick in that process).
     sim_time: str = "always"
 
     def use_sim_time(self, realtime: bool) -> bool:
@@ -66,15 +67,15 @@ NODES: dict[str, NodeSpec] = {
         NodeSpec("controller", "stvtol_control", "controller",
                  "stvtol_control.controller_node:ControllerNode",
                  lambda p: ["/stvtol/observer/state", "/stvtol/observer/disturbance", IMU,
-                            _odom(p), "/stvtol/setpoint"], sim_time="realtime"),
+                            _odom(p), "/stvtol/setpoint"], sim_time="never"),
         NodeSpec("observer", "stvtol_control", "observer",
                  "stvtol_control.observer_node:ObserverNode",
-                 lambda p: [IMU, _odom(p), COMMAND], sim_time="realtime"),
+                 lambda p: [IMU, _odom(p), COMMAND], sim_time="never"),
         NodeSpec("bridge", "stvtol_mocap_bridge", "bridge",
                  "stvtol_mocap_bridge.bridge_node:MocapBridgeNode", _bridge_inputs),
         NodeSpec("mocap_emulator", "stvtol_mocap_bridge", "mocap_emulator",
                  "stvtol_mocap_bridge.emulator_node:MocapEmulatorNode", lambda p: [GROUND_TRUTH],
-                 sim_time="realtime"),
+                 sim_time="never"),
         NodeSpec("dryden", "stvtol_wind", "dryden", "stvtol_wind.dryden_node:DrydenNode",
                  lambda p: [GROUND_TRUTH]),
         NodeSpec("fawg", "stvtol_wind", "fawg", "stvtol_wind.fawg_node:FawgNode",

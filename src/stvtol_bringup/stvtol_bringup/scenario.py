@@ -49,6 +49,11 @@ TOP_LEVEL_KEYS = {"scenario", "description", "duration_s", "control_rate_hz", "c
 PLANT_START_TIMEOUT_S = 300.0
 #: Wall time [s] the observer and controller wait for a lockstep tick's odometry / command.
 LOCKSTEP_WAIT_TIMEOUT_S = 2.0
+#: Real time: how long [s] the observer and controller hold a tick for the odometry the mocap
+#: schedule expects. A capture reaches them through the mocap emulator and the bridge, after
+#: the tick's IMU; waiting well under a tick (5 ms at 200 Hz) lets it count in its own tick
+#: instead of the next (docs/design.md §4). A capture that is lost costs the tick that wait.
+REALTIME_ODOM_WAIT_S = 0.003
 #: Seed offsets so that each random source of a run has its own stream (documented).
 SEED_OFFSETS = {"plant": 0, "dryden": 1000, "fawg": 2000, "mocap_emulator": 3000}
 PLANT_MODELS = ("3dof", "6dof")
@@ -282,6 +287,8 @@ def plan_run(
             parameters["lockstep"] = lockstep
         if name in ("observer", "controller", "mocap_emulator"):
             parameters["control_rate_hz"] = scenario.control_rate_hz
+        if name in ("observer", "controller") and realtime:
+            parameters.setdefault("odom_wait_timeout_s", REALTIME_ODOM_WAIT_S)
         if name in ("observer", "controller") and lockstep:
             # In a lockstep graph every expected input is produced; the node defaults (0.2 s)
             # expire on a loaded 2-core machine and make a run depend on the load. The plant

@@ -3,7 +3,8 @@
 Trigger: ``law: esmc`` → the observer's ``/stvtol/observer/state`` and
 ``/stvtol/observer/disturbance`` for tick k (both needed); ``law: pid`` → ``/stvtol/imu`` for
 tick k (its gyro y rate is the PID's q). In both, the tick also waits for the odometry the
-:class:`~stvtol_control.tick_gate.OdomSchedule` expects (bounded by ``odom_wait_timeout_s``).
+:class:`~stvtol_control.tick_gate.OdomSchedule` expects (bounded by ``odom_wait_timeout_s``,
+in lockstep and in real time alike).
 The horizontal loop, and the PID's θ, z, w, use the newest ``/stvtol/odom``; the target is the
 newest ``/stvtol/setpoint`` (``initial_setpoint`` until one arrives). Outputs stamped t_k:
 ``/stvtol/actuators/command`` (JointState) and ``/stvtol/controller/reference`` (Odometry,
@@ -204,6 +205,11 @@ class ControllerNode(StvtolNode):
         self.counters = {"commands": 0, "safe_output_ticks": 0, "odom_missing": 0,
                          "odom_rejected": 0, "input_rejected": 0, "singular_b": 0,
                          "setpoint_rejected": 0, "lateral_limited_ticks": 0}
+        if not cfg["lockstep"]:
+            # Real time: a tick whose best-effort IMU sample was lost can never complete; it is
+            # given up once a later tick is complete (no command for it: the plant holds the
+            # last one), counted here.
+            self.counters["ticks_skipped"] = 0
         self.required = self._required()  # recomputed when the law changes
         self.encoders = ControlEncoders()
         lockstep = cfg["lockstep"]
@@ -327,7 +333,7 @@ class ControllerNode(StvtolNode):
         if any(name not in slot for name in self.required):
             return False
         capture = self.schedule.expected_capture_tick(tick)
-        if self.config["lockstep"] and capture is not None:
+        if capture is not None:  # lockstep and real time alike
             stamp_ns = capture * self.tick_clock.period_ns
             newest = -1 if self.latest is None else self.latest.stamp_ns
             if stamp_ns not in self.odom_stamps and newest < stamp_ns:
@@ -338,6 +344,8 @@ class ControllerNode(StvtolNode):
         return True
 
     def _process(self) -> None:
+        if not self.config["lockstep"]:
+            self._skip_incomplete()
         while self.next_tick in self.pending and self._ready(self.next_tick):
             tick = self.next_tick
             slot = self.pending.pop(tick)
@@ -351,6 +359,19 @@ class ControllerNode(StvtolNode):
             for old in [k for k in self.pending if k < self.next_tick]:
                 del self.pending[old]
                 self.pending_since.pop(old, None)
+
+    def _skip_incomplete(self) -> None:
+        """Real time: move past ticks that lack a required sample once a later tick has all of
+        its own (the earlier ones' samples were lost, or will come too late to matter)."""
+        slot = self.pending.get(self.next_tick)
+        if slot is not None and all(name in slot for name in self.required):
+            return
+        complete = [k for k, later in self.pending.items() if k > self.next_tick
+                    and all(name in later for name in self.required)]
+        if complete:
+            first = min(complete)
+            self.counters["ticks_skipped"] += first - self.next_tick
+            self.next_tick = first
 
     def _inputs(self, estimate: Any, disturbance: Any, gyro_q: float | None,
                 gyro: np.ndarray | None = None) -> ControllerInputs:

@@ -3,11 +3,13 @@
 Triggered per tick by ``/stvtol/imu`` (stamped t_k). Tick k is processed once it holds the
 previous tick's command (stamped t_{k−1}; tick 0 uses the still-air trim) and, when the
 :class:`~stvtol_control.tick_gate.OdomSchedule` expects one, the odometry captured at tick
-k − ℓ (waited for at most ``odom_wait_timeout_s`` of wall time, then the tick only predicts and
-``odom_missing`` is counted). The newest odometry not yet used corrects the estimate; without a
-new one the observer predicts. Outputs, stamped t_k: ``/stvtol/observer/state`` (Odometry,
-child_frame_id ``map_ned``: inertial velocities; x̂, û are the newest measured x and NED u) and
-``/stvtol/observer/disturbance`` (AccelStamped; d_u is not estimated and is 0).
+k − ℓ (waited for at most ``odom_wait_timeout_s`` of wall time, in lockstep and in real time,
+where it keeps a capture that arrives just after the IMU from missing its tick; then the tick
+only predicts and ``odom_missing`` is counted). The newest odometry not yet used corrects the
+estimate; without a new one the observer predicts. Outputs, stamped t_k:
+``/stvtol/observer/state`` (Odometry, child_frame_id ``map_ned``: inertial velocities; x̂, û
+are the newest measured x and NED u) and ``/stvtol/observer/disturbance`` (AccelStamped; d_u
+is not estimated and is 0).
 The estimate starts from the first odometry sample and the trim (x̂₁ = its (θ, z), x̂₂ = its
 (q, w), x̂₃ holding the tick-0 trim command, actuator model at rest there); ticks before it
 only predict (see :mod:`stvtol_control.observers`).
@@ -107,6 +109,10 @@ class ObserverNode(StvtolNode):
                          "odom_missing": 0, "odom_rejected": 0, "command_rejected": 0,
                          "command_missing": 0, "imu_rejected": 0, "stale_ticks": 0}
         self.stale = True
+        if not cfg["lockstep"]:
+            # Real time: the IMU is best effort; a lost sample's tick is processed when the
+            # next one arrives (it only triggers the tick), counted here.
+            self.counters["imu_missing"] = 0
         self.encoders = ControlEncoders()
         qos = stream_qos(cfg["lockstep"], sensor_like=True)
         reliable = lockstep_qos()
@@ -172,7 +178,14 @@ class ObserverNode(StvtolNode):
             self._count("imu_rejected", f"imu stamp {stamp_ns} ns is off the tick grid, late or "
                         "repeated")
             return
-        self.pending[tick] = time.monotonic()
+        now = time.monotonic()
+        if not self.config["lockstep"] and tick > self.next_tick:
+            # Real time: the IMU samples of the ticks in between were lost on the way (best
+            # effort); this one triggers them too, in order, so the estimate loses no tick.
+            for lost in range(max(self.next_tick, max(self.pending, default=-1) + 1), tick):
+                self.pending[lost] = now
+                self.counters["imu_missing"] += 1
+        self.pending[tick] = now
         self._process()
 
     def _on_odom(self, fields: tuple) -> None:
@@ -213,7 +226,7 @@ class ObserverNode(StvtolNode):
             self._count("command_missing", f"tick {tick}: no command for tick {tick - 1}; "
                         "using the last one")
         capture = self.schedule.expected_capture_tick(tick)
-        if cfg["lockstep"] and capture is not None:
+        if capture is not None:  # lockstep and real time alike
             stamp_ns = capture * self.tick_clock.period_ns
             if stamp_ns not in self.odometry and stamp_ns > self.used_stamp_ns:
                 if waited < cfg["odom_wait_timeout_s"]:
