@@ -21,9 +21,11 @@ Prints (not a test — nothing is asserted):
    (``src/stvtol_bringup/benchmarks/bench_plumbing.py``);
 9. the Python each per-tick node spends per tick: a recorded run replayed into its
    subscription callbacks, no DDS delivery (``src/stvtol_bringup/benchmarks/
-   bench_node_replay.py``).
+   bench_node_replay.py``);
+10. the real-time acceptance run of issue 19: item 3's measurement over 90 s of
+    paper_fawg_hover while a second graph (the same scenario in lockstep) loads the machine.
 
-    .venv/bin/python benchmarks/run_all.py [--quick]
+    .venv/bin/python benchmarks/run_all.py [--quick] [--items N …]
 """
 
 from __future__ import annotations
@@ -120,7 +122,7 @@ def realtime_flight_stack(seconds: float, load: bool = False,
                 load_plan, load_dir, executor_kind="events", show_progress=False,
                 stop=stop_load)), daemon=True)
             loader.start()
-            time.sleep(3.0)  # the load graph has started its nodes
+            time.sleep(10.0)  # the load graph's nodes have started and it is ticking
         outcome = execute(plan, run_dir, composed=False, executor_kind="events",
                           show_progress=False, domain_id=reservation.domain_id)
     finally:
@@ -177,7 +179,8 @@ def print_realtime(figures: dict) -> None:
     lat, cpu = figures["latency_ms"], figures["cpu_us_per_tick"]
     print(f"   outcome: {figures['outcome']}; {figures['bag_ticks']} ticks, failsafe trips "
           f"{figures['failsafe_trips']}, plant overruns {figures['plant_overruns']}, ticks "
-          f"without a command {figures['bag_missed_ticks']}"
+          f"without a command {figures['bag_missed_ticks']}, commands after the plant's next "
+          f"step {figures['late_commands']} of {figures['deadline_checked']}"
           + (f"; load graph: {figures['load']}" if figures["load"] is not None else ""))
     print(f"   capture → command (pose published → first command computed from it): p50 "
           f"{lat['p50']:.2f} ms, p99 {lat['p99']:.2f} ms, max {lat['max']:.2f} ms over "
@@ -195,7 +198,8 @@ def print_realtime(figures: dict) -> None:
           f"{figures['plant_step_late_ms']['max']:.2f} ms")
     total = sum(cpu.values())
     print("   flight stack CPU per tick: " + ", ".join(f"{n} {v:.0f}" for n, v in cpu.items())
-          + f" µs; sum {total:.0f} µs of the 5 000 µs tick")
+          + f" µs; sum {total:.0f} µs of the 5 000 µs tick (the probe itself: "
+            f"{figures['probe_cpu_us_per_tick']:.0f} µs per tick, with its start)")
 
 
 def script(path: str, *args: str) -> str:
@@ -206,52 +210,73 @@ def script(path: str, *args: str) -> str:
 
 
 def main() -> int:
-    """Run every benchmark and print the figures."""
+    """Run every benchmark (or the ``--items`` given) and print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs")
+    parser.add_argument("--items", type=int, nargs="+", metavar="N",
+                        help="run only these items (default: all, 1–10)")
     args = parser.parse_args()
     seconds = 2.0 if args.quick else 5.0
+    wanted = set(args.items or range(1, 11))
 
-    print("1. core closed loop on the engine (paper_observers: plant + lumped Dryden + mocap +"
-          " bridge + SCFO + ESMC, no ROS), 200 Hz, 1 kHz RK4")
-    single_us, single_rtf = core_closed_loop(1, seconds)
-    batch_us, batch_rtf = core_closed_loop(100, seconds / 5)
-    print(f"   single run:   {single_us:8.0f} µs/tick   real-time factor {single_rtf:6.2f}")
-    print(f"   batch of 100: {batch_us:8.1f} µs/tick/run   ({single_us / batch_us:.0f}× cheaper per"
-          f" run; batch real-time factor {batch_rtf:.2f})")
+    if 1 in wanted:
+        print("1. core closed loop on the engine (paper_observers: plant + lumped Dryden + mocap"
+              " + bridge + SCFO + ESMC, no ROS), 200 Hz, 1 kHz RK4")
+        single_us, single_rtf = core_closed_loop(1, seconds)
+        batch_us, batch_rtf = core_closed_loop(100, seconds / 5)
+        print(f"   single run:   {single_us:8.0f} µs/tick   real-time factor {single_rtf:6.2f}")
+        print(f"   batch of 100: {batch_us:8.1f} µs/tick/run   ({single_us / batch_us:.0f}× "
+              f"cheaper per run; batch real-time factor {batch_rtf:.2f})")
 
-    print(f"2. node graph, paper_observers, lockstep 200 Hz, {seconds:g} s of sim time")
-    rtf = {}
-    for composed, executor_kind in ((True, "single"), (True, "events"), (False, "single"),
-                                    (False, "events")):
-        rtf[composed, executor_kind], _ = graph_rtf(composed, executor_kind, seconds)
-        name = f"{'composed' if composed else 'one process per node'}, {executor_kind}"
-        print(f"   {name:36s} real-time factor {rtf[composed, executor_kind]:5.2f}")
-    for composed in (True, False):
-        print(f"   EventsExecutor / SingleThreadedExecutor "
-              f"({'composed' if composed else 'processes'}): "
-              f"{rtf[composed, 'events'] / rtf[composed, 'single']:.2f}×")
+    if 2 in wanted:
+        print(f"2. node graph, paper_observers, lockstep 200 Hz, {seconds:g} s of sim time")
+        rtf = {}
+        for composed, executor_kind in ((True, "single"), (True, "events"), (False, "single"),
+                                        (False, "events")):
+            rtf[composed, executor_kind], _ = graph_rtf(composed, executor_kind, seconds)
+            name = f"{'composed' if composed else 'one process per node'}, {executor_kind}"
+            print(f"   {name:36s} real-time factor {rtf[composed, executor_kind]:5.2f}")
+        for composed in (True, False):
+            print(f"   EventsExecutor / SingleThreadedExecutor "
+                  f"({'composed' if composed else 'processes'}): "
+                  f"{rtf[composed, 'events'] / rtf[composed, 'single']:.2f}×")
 
-    print(f"3. real-time mode, paper_fawg_hover, {seconds:g} s, one process per node "
-          "(EventsExecutor), from DDS publish times")
-    print_realtime(realtime_flight_stack(seconds))
+    if 3 in wanted:
+        print(f"3. real-time mode, paper_fawg_hover, {seconds:g} s, one process per node "
+              "(EventsExecutor), from DDS publish times")
+        print_realtime(realtime_flight_stack(seconds))
 
-    print("4. recorder burst")
-    print("   " + script("src/stvtol_bringup/benchmarks/recorder_burst.py", "--messages",
-                         "20000" if args.quick else "50000").replace("\n", "\n   "))
-    print("5. package micro-benchmarks")
-    print("   " + script("src/stvtol_control/benchmarks/bench_control.py").replace("\n", "\n   "))
-    print("   " + script("src/stvtol_mocap_bridge/benchmarks/bench_mocap.py").replace("\n",
-                                                                                      "\n   "))
-    print("6. Monte Carlo campaigns\n   " + script("benchmarks/bench_campaign.py", *(["--quick"] if args.quick else [])).replace("\n", "\n   "))  # noqa: E501
-    print("7. one delivery\n   " + script("src/stvtol_common/benchmarks/bench_delivery.py",
-                                           "--messages", "1000" if args.quick else "3000"))
-    print("8. messaging floor\n   " + script("src/stvtol_bringup/benchmarks/bench_plumbing.py",
-                                               "--seconds", "2" if args.quick else "5")
-          .replace("\n", "\n   "))
-    print("9. node Python per tick\n   " + script(
-        "src/stvtol_bringup/benchmarks/bench_node_replay.py", "--seconds",
-        "2" if args.quick else "5").replace("\n", "\n   "))
+    if 4 in wanted:
+        print("4. recorder burst")
+        print("   " + script("src/stvtol_bringup/benchmarks/recorder_burst.py", "--messages",
+                             "20000" if args.quick else "50000").replace("\n", "\n   "))
+    if 5 in wanted:
+        print("5. package micro-benchmarks")
+        print("   " + script("src/stvtol_control/benchmarks/bench_control.py").replace(
+            "\n", "\n   "))
+        print("   " + script("src/stvtol_mocap_bridge/benchmarks/bench_mocap.py").replace(
+            "\n", "\n   "))
+    if 6 in wanted:
+        print("6. Monte Carlo campaigns\n   " + script(
+            "benchmarks/bench_campaign.py", *(["--quick"] if args.quick else [])).replace(
+            "\n", "\n   "))
+    if 7 in wanted:
+        print("7. one delivery\n   " + script("src/stvtol_common/benchmarks/bench_delivery.py",
+                                               "--messages", "1000" if args.quick else "3000"))
+    if 8 in wanted:
+        print("8. messaging floor\n   " + script(
+            "src/stvtol_bringup/benchmarks/bench_plumbing.py", "--seconds",
+            "2" if args.quick else "5").replace("\n", "\n   "))
+    if 9 in wanted:
+        print("9. node Python per tick\n   " + script(
+            "src/stvtol_bringup/benchmarks/bench_node_replay.py", "--seconds",
+            "2" if args.quick else "5").replace("\n", "\n   "))
+    if 10 in wanted:
+        acceptance_s = 10.0 if args.quick else 90.0
+        print(f"10. real-time acceptance (issue 19): paper_fawg_hover, {acceptance_s:g} s in real "
+              "time, one process per node, a second paper_fawg_hover graph in lockstep loading "
+              "the machine; wanted: 0 failsafe trips, 0 ticks without a command, p99 < 2 ms")
+        print_realtime(realtime_flight_stack(acceptance_s, load=True))
     return 0
 
 

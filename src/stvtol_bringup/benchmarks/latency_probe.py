@@ -22,7 +22,8 @@ command computed from it: the observer's state of tick k carries the newest meas
 first state whose x equals the x of capture c's odometry (exactly, and only where that x is
 unique) names the tick k whose command first reflects capture c; the latency is
 source(command k) − source(pose c), split into bridge, observer (with its wait for the tick's
-IMU trigger) and controller.
+IMU trigger) and controller. A command is late when it is published after the plant's next
+step has begun (its ``/clock``): the plant then steps on the command before it.
 
     latency_probe.py --run-dir RUN_DIR --out probe.json   (ROS_DOMAIN_ID set)
 """
@@ -148,7 +149,7 @@ def probe(run_dir: Path, out: Path) -> None:
         executor.spin_once(timeout_sec=0.1)
     record = {"topics": {topic: [(s, r, c, base64.b64encode(d).decode()) for s, r, c, d in rows]
                          for topic, rows in samples.items()},
-              "cpu": cpu_samples, "pids": state["pids"]}
+              "cpu": cpu_samples, "pids": state["pids"], "probe_cpu_s": time.process_time()}
     out.write_text(json.dumps(record))
     node.destroy_node()
     rclpy.shutdown()
@@ -231,6 +232,11 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
         return {"p50": float(np.percentile(array, 50)), "p99": float(np.percentile(array, 99)),
                 "max": float(array.max())}
 
+    # A command meets its deadline when it is out before the plant's next step, which takes the
+    # newest command it holds and then publishes /clock of its tick: command k before /clock
+    # k + 1 (a command published later is applied a tick late, or never).
+    deadline = [(command[k], clock[k + period_ns]) for k in command if k + period_ns in clock]
+    late = sum(c > d for c, d in deadline)
     command_ticks = set(command)
     span = [t for t in ticks if min(command_ticks, default=0) <= t <= max(command_ticks,
                                                                             default=-1)]
@@ -258,7 +264,9 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
                                "max": float(jitter_ms.max()) if jitter_ms.size
                                else float("nan")},
         "ticks": int(ticks.size), "commands": len(command), "missed_ticks": missed,
+        "late_commands": late, "deadline_checked": len(deadline),
         "cpu_us_per_tick": cpu_per_tick,
+        "probe_cpu_us_per_tick": record.get("probe_cpu_s", 0.0) / max(1, ticks.size) * 1e6,
     }
 
 
