@@ -4,8 +4,11 @@ One :meth:`FlightController.step` per tick (docs/design.md §8):
 
 1. the position setpoint (x_d, z_d) passes the position prefilter → (x_r, u_r), (z_r, w_r, ẇ_r);
 2. the shared horizontal loop gives θ_d, which the pitch prefilter turns into (θ_r, q_r, q̇_r);
-3. ``law`` = ``esmc``: ESMC on the observer estimate x̂ and d̂; ``pid``: the PID cascade on the
-   measurement (θ, q from the gyro, z, w), both with B evaluated where the vehicle is;
+3. ``law`` = ``esmc``: ESMC on the observer estimate x̂ (q from the gyro by default) and d̂
+   (its external part low-passed); ``pid``: the PID cascade on the measurement (θ, q from the
+   gyro, z; w from the observer's ŵ by default), both with B evaluated where the vehicle is,
+   and both with the actuator lead and the thrust-vector feed-forward of the loop shaping
+   (docs/design.md §8);
 4. roll/yaw hold (6-DOF only, when an attitude quaternion is given): φ_r = 0 and ψ_r = 0, or
    ψ_r from the lateral position loop when the lateral position (y, v_y) is given too
    (:mod:`stvtol_control.lateral`);
