@@ -77,7 +77,7 @@ def graph_rtf(composed: bool, executor_kind: str, seconds: float,
 
 
 def realtime_flight_stack(seconds: float, load: bool = False,
-                          scenario_name: str = "paper_fawg_hover") -> dict:
+                          scenario_name: str = "paper_fawg_hover", record: bool = True) -> dict:
     """A real-time run of ``scenario_name``, one process per node (EventsExecutor), measured
     by ``src/stvtol_bringup/benchmarks/latency_probe.py`` from DDS publish times: capture →
     command latency with its clock checks, the flight stack's CPU per tick; the plant's
@@ -96,9 +96,13 @@ def realtime_flight_stack(seconds: float, load: bool = False,
     from stvtol_common.domain import reserve_domain_id
 
     scenario = dc_replace(load_scenario(scenario_name), duration_s=seconds)
+    if not record:  # no recorder: the probe's own record is the measurement
+        scenario = dc_replace(scenario, nodes={name: values for name, values in
+                                               scenario.nodes.items() if name != "recorder"})
     run_dir = Path(tempfile.mkdtemp(prefix="stvtol-bench-realtime-"))
     plan = plan_run(scenario, run_dir, realtime=True, output=run_dir / "bag")
-    plan.parameters["recorder"]["output"] = str(plan.output)
+    if record:
+        plan.parameters["recorder"]["output"] = str(plan.output)
     reservation = reserve_domain_id()
     environment = dict(os.environ, ROS_DOMAIN_ID=str(reservation.domain_id),
                        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
@@ -134,7 +138,10 @@ def realtime_flight_stack(seconds: float, load: bool = False,
         reservation.release()
     figures = analyse(json.loads(record_path.read_text()),
                       int(plan.parameters["mocap_emulator"].get("latency_ticks", 0)))
-    figures.update(bag_counters(run_dir / "bag"))
+    if record:
+        figures.update(bag_counters(run_dir / "bag"))
+    else:  # from the probe: its best-effort copy of the commands
+        figures.update(bag_missed_ticks=figures["missed_ticks"], bag_ticks=figures["ticks"])
     figures["outcome"] = "completed" if outcome.ok else outcome.reason
     figures["load"] = (None if not load else
                        (load_outcome[0].reason if load_outcome else "still running"))
@@ -215,6 +222,9 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help="shorter runs")
     parser.add_argument("--items", type=int, nargs="+", metavar="N",
                         help="run only these items (default: all, 1–10)")
+    parser.add_argument("--no-recorder", action="store_true",
+                        help="items 3 and 10 without the recorder (its ≈ 20 subscriptions load "
+                        "the 2 cores); counters from the probe")
     args = parser.parse_args()
     seconds = 2.0 if args.quick else 5.0
     wanted = set(args.items or range(1, 11))
@@ -244,7 +254,7 @@ def main() -> int:
     if 3 in wanted:
         print(f"3. real-time mode, paper_fawg_hover, {seconds:g} s, one process per node "
               "(EventsExecutor), from DDS publish times")
-        print_realtime(realtime_flight_stack(seconds))
+        print_realtime(realtime_flight_stack(seconds, record=not args.no_recorder))
 
     if 4 in wanted:
         print("4. recorder burst")
@@ -276,7 +286,8 @@ def main() -> int:
         print(f"10. real-time acceptance (issue 19): paper_fawg_hover, {acceptance_s:g} s in real "
               "time, one process per node, a second paper_fawg_hover graph in lockstep loading "
               "the machine; wanted: 0 failsafe trips, 0 ticks without a command, p99 < 2 ms")
-        print_realtime(realtime_flight_stack(acceptance_s, load=True))
+        print_realtime(realtime_flight_stack(acceptance_s, load=True,
+                                             record=not args.no_recorder))
     return 0
 
 

@@ -50,6 +50,8 @@ TOPICS = (
     ("/stvtol/odom", "nav_msgs.msg:Odometry", "nav_msgs/msg/Odometry"),
     ("/stvtol/observer/state", "nav_msgs.msg:Odometry", "nav_msgs/msg/Odometry"),
     ("/stvtol/actuators/command", "sensor_msgs.msg:JointState", "sensor_msgs/msg/JointState"),
+    ("/stvtol/plant/status", "diagnostic_msgs.msg:DiagnosticArray",
+     "diagnostic_msgs/msg/DiagnosticArray"),
 )
 #: The flight stack: the nodes a vehicle's companion computer would run.
 FLIGHT_STACK = ("bridge", "observer", "controller")
@@ -168,7 +170,9 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
     from stvtol_common import wire
     from stvtol_common.timing import stamp_to_nanoseconds
 
-    decoders = {topic: wire.decoder(name) for topic, _, name in TOPICS}
+    decoders = {topic: (lambda data, n=name: wire.TYPESTORE.deserialize_cdr(data, n))
+                if topic.endswith("/status") else wire.decoder(name)
+                for topic, _, name in TOPICS}
     rows: dict[str, list[tuple[int, int, int, Any]]] = {}
     for topic, entries in record["topics"].items():
         rows[topic] = [(s, r, c, decoders[topic](base64.b64decode(d))) for s, r, c, d in entries]
@@ -179,6 +183,8 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
 
     # Check 1: each sample was published before this reader's DDS received it, and received
     # before its callback ran (source ≤ received ≤ callback, one machine's clock).
+    statuses = rows.pop("/stvtol/plant/status", [])
+    plant = {v.key: v.value for v in statuses[-1][3].status[0].values} if statuses else {}
     order_violations = sum(not (s <= r <= c) for entries in rows.values() for s, r, c, _ in entries)
     by_stamp = {topic: {stamp(m): s for s, _, _, m in entries} for topic, entries in rows.items()}
     clock, pose = by_stamp["/clock"], by_stamp["/mocap/stvtol/pose"]
@@ -265,6 +271,8 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
                                else float("nan")},
         "ticks": int(ticks.size), "commands": len(command), "missed_ticks": missed,
         "late_commands": late, "deadline_checked": len(deadline),
+        "failsafe_trips": int(plant.get("failsafe_activations", -1)),
+        "plant_overruns": int(plant.get("overruns", -1)),
         "cpu_us_per_tick": cpu_per_tick,
         "probe_cpu_us_per_tick": record.get("probe_cpu_s", 0.0) / max(1, ticks.size) * 1e6,
     }
