@@ -365,6 +365,16 @@ def test_observer_divisor_bad_odometry_and_bad_command(ros_context):
         destroy(executor, nodes)
 
 
+def pitched_odometry(stamp, pitch_deg: float, child_frame_id: str = "base_link_frd") -> Odometry:
+    """An Odometry at the origin, stamped ``stamp``, pitched ``pitch_deg`` about body y."""
+    odom = Odometry()
+    odom.header.stamp = stamp
+    odom.child_frame_id = child_frame_id
+    odom.pose.pose.orientation.y = np.sin(np.radians(pitch_deg) / 2)
+    odom.pose.pose.orientation.w = np.cos(np.radians(pitch_deg) / 2)
+    return odom
+
+
 def test_non_finite_observer_estimate_gives_the_safe_output(ros_context):
     controller = ControllerNode(context=ros_context, parameter_overrides=params(
         law="esmc", esmc_pitch_rate="estimate"))  # the driver publishes no IMU
@@ -385,12 +395,7 @@ def test_non_finite_observer_estimate_gives_the_safe_output(ros_context):
             executor.spin_once(timeout_sec=0.05)
         for tick in range(5):
             stamp = CLOCK.stamp(tick)
-            odom = Odometry()
-            odom.header.stamp = stamp
-            odom.child_frame_id = "base_link_frd"
-            odom.pose.pose.orientation.y = np.sin(np.radians(87.0) / 2)
-            odom.pose.pose.orientation.w = np.cos(np.radians(87.0) / 2)
-            odom_pub.publish(odom)
+            odom_pub.publish(pitched_odometry(stamp, 87.0))
             state = Odometry()
             state.header.stamp = stamp
             state.pose.pose.orientation.w = 1.0
@@ -435,26 +440,16 @@ def test_late_inputs_are_counted_only_where_the_tick_needed_them(ros_context):
             executor.spin_once(timeout_sec=0.02)
 
     def state_at(stamp):
-        state = Odometry()
-        state.header.stamp = stamp
-        state.pose.pose.position.z = 0.0
-        state.pose.pose.orientation.y = np.sin(np.radians(90.0) / 2)
-        state.pose.pose.orientation.w = np.cos(np.radians(90.0) / 2)
-        return state
+        return pitched_odometry(stamp, 90.0, child_frame_id="")
 
     try:
         spin_until(lambda: controller.count_publishers("/stvtol/observer/state") > 0
                    and probe.count_subscribers("/stvtol/odom") > 0)
         for tick in range(3):
             stamp = CLOCK.stamp(tick)
-            odom = Odometry()
-            odom.header.stamp = stamp
-            odom.child_frame_id = "base_link_frd"
-            odom.pose.pose.orientation.y = np.sin(np.radians(90.0) / 2)
-            odom.pose.pose.orientation.w = np.cos(np.radians(90.0) / 2)
             imu = Imu()
             imu.header.stamp = stamp
-            odom_pub.publish(odom)
+            odom_pub.publish(pitched_odometry(stamp, 90.0))
             imu_pub.publish(imu)
             state_pub.publish(state_at(stamp))
             spin_until(lambda n=tick: len(recorder.commands) > n)
