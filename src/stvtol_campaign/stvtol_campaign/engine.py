@@ -50,7 +50,7 @@ SINGULAR_INPUT_MATRIX = 4
 ZERO_QUATERNION = 5
 
 #: ``lateral_inputs`` of the setup as the kernel takes it.
-LATERAL_NONE, LATERAL_ALWAYS, LATERAL_SIX_DOF = 0, 1, 2
+LATERAL_NONE, LATERAL_SIX_DOF = 0, 2
 
 
 class TickSettings(NamedTuple):
@@ -356,9 +356,7 @@ def run_ticks(  # noqa: C901 — one tick of the graph, in order
                     in_quaternion[b, j] = odom_quaternion[b, j] if s.lateral != LATERAL_NONE \
                         else 1.0
                 for j in range(3):
-                    in_rates[b, j] = (gyro[b, j] if s.lateral == LATERAL_SIX_DOF
-                                      else odom_rates[b, j] if s.lateral == LATERAL_ALWAYS
-                                      else 0.0)
+                    in_rates[b, j] = gyro[b, j] if s.lateral == LATERAL_SIX_DOF else 0.0
                 if s.lateral == LATERAL_SIX_DOF:
                     in_lateral[b, 0], in_lateral[b, 1] = odom_position[b, 1], odom_velocity[b, 1]
                     in_lateral_setpoint[b] = targets[i, 1]

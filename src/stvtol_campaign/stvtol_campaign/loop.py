@@ -44,7 +44,6 @@ from numpy.typing import NDArray
 from stvtol_campaign.engine import (
     COMMAND_NOT_FINITE,
     ESTIMATE_NOT_FINITE,
-    LATERAL_ALWAYS,
     LATERAL_NONE,
     LATERAL_SIX_DOF,
     OUT_OF_STEP,
@@ -234,8 +233,7 @@ def run_batch(setup: LoopSetup, seeds: Sequence[int], n_ticks: int | None = None
         max_wind_speed=float(setup.max_wind_speed),
         max_lumped=float(setup.max_lumped_disturbance),
         odom_timeout_s=float(setup.controller_odom_timeout_s),
-        lateral={"always": LATERAL_ALWAYS, "six_dof": LATERAL_SIX_DOF}.get(
-            setup.lateral_inputs, LATERAL_NONE),
+        lateral=LATERAL_SIX_DOF if setup.lateral_inputs == "six_dof" else LATERAL_NONE,
         esmc=core.law == "esmc", min_det=float(gains.min_det),
         max_condition=float(gains.max_condition), ground_z=float(limits.ground_z),
         has_wall=wall is not None, wall_north=float(north), wall_east=float(east),

@@ -15,15 +15,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from stvtol_control import controller_node, observer_node, setpoint_node
-from stvtol_control.allocation import ActuatorLimits
 from stvtol_control.controller import ControllerConfig
-from stvtol_control.esmc import EsmcGains
-from stvtol_control.lateral import LateralGains
 from stvtol_control.observers import ObserverConfig
-from stvtol_control.position_loop import PositionLoopGains
 from stvtol_control.setpoints import Setpoint, load_waypoints
 from stvtol_control.tick_gate import OdomSchedule
 from stvtol_dynamics import plant_node
@@ -113,9 +107,8 @@ class LoopSetup:
     observer_schedule: OdomSchedule
     observer_odom_timeout_s: float
     controller: ControllerConfig
-    #: How the controller node feeds the roll/yaw hold: ``always`` (quaternion and body rates
-    #: of the odometry, older nodes), ``six_dof`` (6-DOF: gyro rates, lateral position and
-    #: target) or ``never`` (3-DOF with a model-aware node).
+    #: How the controller node feeds the roll/yaw hold: ``six_dof`` (gyro rates, lateral
+    #: position and target) or ``never`` (3-DOF).
     lateral_inputs: str
     controller_schedule: OdomSchedule
     controller_odom_timeout_s: float
@@ -193,40 +186,8 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
             use_jacobians=bool(observer["use_jacobians"]),
             use_rate_state=bool(observer["use_rate_state"]),
             actuator_model=bool(observer["actuator_model"]))
-    c = controller
-    lateral_options: dict[str, Any] = {}
-    six_dof_controller = False
-    if "model" in c:
-        # Controller nodes with a ``model`` parameter send lateral commands only in 6-DOF,
-        # with their own roll/yaw and lateral-position gains (older ones always send them).
-        six_dof_controller = c["model"] == "6dof"
-        from stvtol_control.lateral import LateralPositionGains
-
-        lateral_options["lateral_position"] = LateralPositionGains(
-            c["lateral_position_loop"], c["k_y"], c["k_v"], c["k_iy"],
-            np.radians(c["lateral_tilt_limit_deg"]), model_params.gravity)
-        lateral = LateralGains(omega=c["lateral_omega"], damping=c["lateral_damping"],
-                               ki=c["lateral_ki"])
-    else:
-        lateral = LateralGains(omega=c["lateral_omega"])
-    controller_config = ControllerConfig(
-        law=c["law"], dt=dt,
-        esmc=EsmcGains((c["lambda_pitch"], c["lambda_altitude"]),
-                       (c["switching_pitch"], c["switching_altitude"]),
-                       (c["boundary_pitch"], c["boundary_altitude"]),
-                       decoupling=c["decoupling"], integral_ratio=c["integral_ratio"],
-                       disturbance_ratio=c["disturbance_ratio"],
-                       pitch_rate=c["esmc_pitch_rate"]),
-        position=PositionLoopGains.from_bandwidth(c["position_bandwidth"],
-                                                  np.radians(c["tilt_limit_deg"]),
-                                                  model_params.gravity),
-        lateral=lateral,
-        limits=ActuatorLimits(model_params.servo_max_deflection, c["min_throttle"]),
-        position_prefilter_omega=c["position_prefilter_omega"],
-        pitch_prefilter_omega=c["pitch_prefilter_omega"],
-        actuator_model=c["actuator_model"], actuator_lead_time=c["actuator_lead_time"],
-        thrust_feedforward=c["thrust_feedforward"], pid_vertical_rate=c["pid_vertical_rate"],
-        **lateral_options)
+    six_dof_controller = controller["model"] == "6dof"
+    controller_config = controller_node.core_config(controller, dt, model_params)
     times, points, interpolation = (), (), "linear"
     if setpoint["kind"] == "waypoints":
         times, points, interpolation = load_waypoints(setpoint["waypoint_file"])
@@ -276,8 +237,7 @@ def loop_setup(parameters: dict[str, dict[str, Any]], plant_params: VehicleParam
                            else OdomSchedule(0, 0)),
         observer_odom_timeout_s=float(observer["odom_timeout_s"]) if observer else 0.1,
         controller=controller_config,
-        lateral_inputs=("always" if "model" not in c else
-                        "six_dof" if six_dof_controller else "never"),
+        lateral_inputs="six_dof" if six_dof_controller else "never",
         controller_schedule=_odom_schedule(controller),
         controller_odom_timeout_s=float(controller["odom_timeout_s"]),
         initial_setpoint=tuple(float(x) for x in controller["initial_setpoint"]),

@@ -61,7 +61,7 @@ from stvtol_control.messages import ControlEncoders, estimate_from_fields, measu
 from stvtol_control.model import ChannelModel
 from stvtol_control.position_loop import DEFAULT_BANDWIDTH, PositionLoopGains
 from stvtol_control.tick_gate import TIMEOUT_POLL_S, OdomSchedule
-from stvtol_dynamics.parameters import load_vehicle_parameters
+from stvtol_dynamics.parameters import VehicleParameters, load_vehicle_parameters
 
 LOG_THROTTLE_S = 2.0
 
@@ -151,6 +151,34 @@ PARAMETERS = (
 )
 
 
+def core_config(cfg: Mapping[str, Any], dt: float, params: VehicleParameters) -> ControllerConfig:
+    """The core's configuration from the node's parameter values ``cfg`` (every name of
+    :data:`PARAMETERS`), period ``dt`` [s] and the nominal vehicle ``params``: what the node
+    flies, and what the batch engine builds for it (``stvtol_campaign.nodeconfig``)."""
+    return ControllerConfig(
+        law=cfg["law"], dt=dt,
+        esmc=EsmcGains((cfg["lambda_pitch"], cfg["lambda_altitude"]),
+                       (cfg["switching_pitch"], cfg["switching_altitude"]),
+                       (cfg["boundary_pitch"], cfg["boundary_altitude"]),
+                       decoupling=cfg["decoupling"], integral_ratio=cfg["integral_ratio"],
+                       disturbance_ratio=cfg["disturbance_ratio"],
+                       pitch_rate=cfg["esmc_pitch_rate"]),
+        position=PositionLoopGains.from_bandwidth(cfg["position_bandwidth"],
+                                                  np.radians(cfg["tilt_limit_deg"]),
+                                                  params.gravity),
+        lateral=LateralGains(omega=cfg["lateral_omega"], damping=cfg["lateral_damping"],
+                             ki=cfg["lateral_ki"]),
+        lateral_position=LateralPositionGains(
+            cfg["lateral_position_loop"], cfg["k_y"], cfg["k_v"], cfg["k_iy"],
+            np.radians(cfg["lateral_tilt_limit_deg"]), params.gravity),
+        limits=ActuatorLimits(params.servo_max_deflection, cfg["min_throttle"]),
+        position_prefilter_omega=cfg["position_prefilter_omega"],
+        pitch_prefilter_omega=cfg["pitch_prefilter_omega"],
+        actuator_model=cfg["actuator_model"], actuator_lead_time=cfg["actuator_lead_time"],
+        thrust_feedforward=cfg["thrust_feedforward"],
+        pid_vertical_rate=cfg["pid_vertical_rate"])
+
+
 class ControllerNode(StvtolNode):
     """See the module docstring."""
 
@@ -166,28 +194,7 @@ class ControllerNode(StvtolNode):
         params = load_vehicle_parameters(cfg["vehicle_file"] or None)
         self.model = ChannelModel(params)
         trim = self.model.trim
-        self.core_config = ControllerConfig(
-            law=cfg["law"], dt=self.tick_clock.period_s,
-            esmc=EsmcGains((cfg["lambda_pitch"], cfg["lambda_altitude"]),
-                           (cfg["switching_pitch"], cfg["switching_altitude"]),
-                           (cfg["boundary_pitch"], cfg["boundary_altitude"]),
-                           decoupling=cfg["decoupling"], integral_ratio=cfg["integral_ratio"],
-                           disturbance_ratio=cfg["disturbance_ratio"],
-                           pitch_rate=cfg["esmc_pitch_rate"]),
-            position=PositionLoopGains.from_bandwidth(cfg["position_bandwidth"],
-                                                      np.radians(cfg["tilt_limit_deg"]),
-                                                      params.gravity),
-            lateral=LateralGains(omega=cfg["lateral_omega"], damping=cfg["lateral_damping"],
-                                 ki=cfg["lateral_ki"]),
-            lateral_position=LateralPositionGains(
-                cfg["lateral_position_loop"], cfg["k_y"], cfg["k_v"], cfg["k_iy"],
-                np.radians(cfg["lateral_tilt_limit_deg"]), params.gravity),
-            limits=ActuatorLimits(params.servo_max_deflection, cfg["min_throttle"]),
-            position_prefilter_omega=cfg["position_prefilter_omega"],
-            pitch_prefilter_omega=cfg["pitch_prefilter_omega"],
-            actuator_model=cfg["actuator_model"], actuator_lead_time=cfg["actuator_lead_time"],
-            thrust_feedforward=cfg["thrust_feedforward"],
-            pid_vertical_rate=cfg["pid_vertical_rate"])
+        self.core_config = core_config(cfg, self.tick_clock.period_s, params)
         self.core = FlightController(self.model, self.core_config)
         self.six_dof = cfg["model"] == "6dof"
         self.setpoint = np.array(cfg["initial_setpoint"], dtype=float)
