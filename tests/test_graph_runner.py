@@ -85,7 +85,9 @@ def test_killing_a_node_ends_the_run_with_its_name_and_a_readable_bag(tmp_path):
     finally:
         launch.ProcessGraph.start = original
     assert outcome.status == 1
-    assert "node 'observer' exited with status -9" in outcome.reason
+    # The observer runs in the flight stack's process: the run names that process and its nodes.
+    assert ("process 'flight_stack' (controller, observer, bridge) exited with status -9"
+            in outcome.reason)
     recorded = payloads(tmp_path / "kill" / "bag")  # complete MCAP: summary readable
     assert len(recorded["/stvtol/ground_truth/odom"]) > 10
     assert all(p.poll() is not None for p in graphs[0].processes.values())  # nothing left

@@ -30,6 +30,7 @@ setup(
             "stvtol-sim = stvtol_bringup.sim_cli:main",
             "stvtol-demo = stvtol_bringup.demo:main",
             "foxglove = stvtol_bringup.foxglove_bridge:main",
+            "flight_stack = stvtol_bringup.flight_stack:main",
         ]
     },
 )

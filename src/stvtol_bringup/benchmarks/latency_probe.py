@@ -7,7 +7,9 @@ mocap pose, the bridge's odometry, the observer's state, the actuator command an
 and keeps each sample's raw CDR with the two times DDS attaches to it: the **source
 timestamp**, which the publishing process's DDS writer sets when the sample is published (Fast
 DDS: the system clock of that process), and the **received timestamp** this reader's DDS sets
-on arrival, plus this process's own clock when the callback ran. The processes share one
+on arrival, plus this process's own clock when it took the sample. It takes them in batches every
+50 ms (no callback, no wake-up per sample: the probe's own CPU stays off the cores it
+measures). The processes share one
 machine, so these clocks are one clock; :func:`analyse` checks that they are consistent.
 
 Every second it also reads the CPU time of the flight-stack processes — the bridge, observer
@@ -55,8 +57,10 @@ TOPICS = (
 )
 #: The flight stack: the nodes a vehicle's companion computer would run.
 FLIGHT_STACK = ("bridge", "observer", "controller")
-#: Samples taken off a subscription per callback (fewer executor cycles under load).
-DRAIN_LIMIT = 50
+#: How often [s] the probe takes what its subscriptions hold. DDS sets each sample's received
+#: timestamp on arrival, so batching costs no precision, only the per-sample wake-ups
+#: (depth 1000 holds 5 s of a 200 Hz topic).
+TAKE_PERIOD_S = 0.05
 
 
 def _cpu_ns(pid: int) -> int | None:
@@ -94,7 +98,6 @@ def probe(run_dir: Path, out: Path) -> None:
     import importlib
 
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -109,27 +112,22 @@ def probe(run_dir: Path, out: Path) -> None:
     cpu_samples: list[dict[str, Any]] = []
     subscriptions = {}
 
-    def keep(topic: str, data: bytes, info: Any) -> None:
-        samples[topic].append((int(info["source_timestamp"]), int(info["received_timestamp"]),
-                               time.time_ns(), bytes(data)))
-
-    def callback_for(topic: str) -> Any:
-        def on_sample(data: bytes, info: Any) -> None:
-            keep(topic, data, info)
-            subscription = subscriptions[topic]
-            with subscription.handle:
-                for _ in range(DRAIN_LIMIT):
-                    taken = subscription.handle.take_message(subscription.msg_type, True)
-                    if taken is None:
-                        break
-                    keep(topic, taken[0], taken[1])
-        return on_sample
-
     for topic, rclpy_type, _ in TOPICS:
         module, name = rclpy_type.split(":")
         message_type = getattr(importlib.import_module(module), name)
-        subscriptions[topic] = node.create_subscription(message_type, topic,
-                                                        callback_for(topic), qos, raw=True)
+        # No callback is ever dispatched: the samples are taken in batches below.
+        subscriptions[topic] = node.create_subscription(message_type, topic, lambda *_: None,
+                                                        qos, raw=True)
+
+    def take_all() -> None:
+        for topic, subscription in subscriptions.items():
+            rows = samples[topic]
+            with subscription.handle:
+                while (taken := subscription.handle.take_message(subscription.msg_type,
+                                                                 True)) is not None:
+                    info = taken[1]
+                    rows.append((int(info["source_timestamp"]), int(info["received_timestamp"]),
+                                 time.time_ns(), bytes(taken[0])))
 
     def sample_cpu() -> None:
         missing = [n for n in FLIGHT_STACK if n not in state["pids"]]
@@ -141,14 +139,17 @@ def probe(run_dir: Path, out: Path) -> None:
         cpu = {name: _cpu_ns(pid) for name, pid in state["pids"].items()}
         cpu_samples.append({"clock_ns": newest, "cpu_ns": cpu})
 
-    node.create_timer(1.0, sample_cpu)
     stop = threading.Event()
     threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
     print("ready", flush=True)
+    next_cpu = time.monotonic()
     while not stop.is_set():
-        executor.spin_once(timeout_sec=0.1)
+        stop.wait(TAKE_PERIOD_S)
+        take_all()
+        if time.monotonic() >= next_cpu:
+            sample_cpu()
+            next_cpu += 1.0
+    take_all()
     record = {"topics": {topic: [(s, r, c, base64.b64encode(d).decode()) for s, r, c, d in rows]
                          for topic, rows in samples.items()},
               "cpu": cpu_samples, "pids": state["pids"], "probe_cpu_s": time.process_time()}

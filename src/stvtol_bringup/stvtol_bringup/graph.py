@@ -15,6 +15,8 @@ GROUND_TRUTH = "/stvtol/ground_truth/odom"
 IMU = "/stvtol/imu"
 COMMAND = "/stvtol/actuators/command"
 PLANT_STATUS = "/stvtol/plant/status"
+OBSERVER_STATE = "/stvtol/observer/state"
+OBSERVER_DISTURBANCE = "/stvtol/observer/disturbance"
 
 Inputs = Callable[[Mapping[str, Any]], list[str]]
 
@@ -48,6 +50,9 @@ class NodeSpec:
     #: steady clock). Such a node is left on system time: rclpy's TimeSource would otherwise
     #: take every /clock message (one more delivery per tick in that process).
     sim_time: str = "always"
+    #: parameters → the topics the node publishes that others of its process take (only the
+    #: flight stack's members need it: :func:`expected_subscriptions`).
+    outputs: Inputs = lambda p: []
 
     def use_sim_time(self, realtime: bool) -> bool:
         """Whether this node gets ``use_sim_time: true`` in the given timing mode."""
@@ -66,13 +71,15 @@ NODES: dict[str, NodeSpec] = {
                  lambda p: ["/clock"] if p.get("lockstep", True) else [], sim_time="realtime"),
         NodeSpec("controller", "stvtol_control", "controller",
                  "stvtol_control.controller_node:ControllerNode",
-                 lambda p: ["/stvtol/observer/state", "/stvtol/observer/disturbance", IMU,
-                            _odom(p), "/stvtol/setpoint"], sim_time="never"),
+                 lambda p: [OBSERVER_STATE, OBSERVER_DISTURBANCE, IMU, _odom(p),
+                            "/stvtol/setpoint"], sim_time="never", outputs=lambda p: [COMMAND]),
         NodeSpec("observer", "stvtol_control", "observer",
                  "stvtol_control.observer_node:ObserverNode",
-                 lambda p: [IMU, _odom(p), COMMAND], sim_time="never"),
+                 lambda p: [IMU, _odom(p), COMMAND], sim_time="never",
+                 outputs=lambda p: [OBSERVER_STATE, OBSERVER_DISTURBANCE]),
         NodeSpec("bridge", "stvtol_mocap_bridge", "bridge",
-                 "stvtol_mocap_bridge.bridge_node:MocapBridgeNode", _bridge_inputs),
+                 "stvtol_mocap_bridge.bridge_node:MocapBridgeNode", _bridge_inputs,
+                 outputs=lambda p: [_odom(p)]),
         NodeSpec("mocap_emulator", "stvtol_mocap_bridge", "mocap_emulator",
                  "stvtol_mocap_bridge.emulator_node:MocapEmulatorNode", lambda p: [GROUND_TRUTH],
                  sim_time="never"),
@@ -88,14 +95,42 @@ NODES: dict[str, NodeSpec] = {
 
 PLANT_OUTPUTS = ("/clock", GROUND_TRUTH, IMU, "/stvtol/ground_truth/disturbance")
 
+#: The flight stack: the nodes a vehicle's companion computer runs, always one process (one
+#: ``flight_stack`` process, or their share of a composed graph) whose nodes hand their topics
+#: to each other inside it (:mod:`stvtol_common.intra_process`); in registry order, the order
+#: they are built in.
+FLIGHT_STACK = tuple(name for name in NODES if name in ("controller", "observer", "bridge"))
+FLIGHT_STACK_PROCESS = "flight_stack"
+
+
+def process_of(name: str) -> str:
+    """The process a node runs in: ``flight_stack`` for the flight stack, else its own."""
+    return FLIGHT_STACK_PROCESS if name in FLIGHT_STACK else name
+
+
+def _node_inputs(name: str, params: Mapping[str, Any]) -> list[str]:
+    inputs = list(NODES[name].inputs(params))
+    if params.get("use_sim_time") and "/clock" not in inputs:
+        inputs.append("/clock")  # rclpy's TimeSource
+    return inputs
+
 
 def expected_subscriptions(parameters: Mapping[str, Mapping[str, Any]]) -> set[tuple[str, str]]:
-    """Every (topic, node) subscription the planned nodes make, from their parameters (a node
-    with ``use_sim_time`` also subscribes to ``/clock``; the recorder to every plant output)."""
-    pairs = {(topic, name) for name, params in parameters.items()
-             for topic in NODES[name].inputs(params)}
-    pairs |= {("/clock", name) for name, params in parameters.items()
-              if params.get("use_sim_time")}
+    """Every (topic, node) DDS subscription the planned nodes make, from their parameters (a
+    node with ``use_sim_time`` also subscribes to ``/clock``; the recorder to every plant
+    output). The flight stack's members subscribe over DDS only to topics none of them
+    publishes, each once, on the first member (registry order) that takes it."""
+    members = [name for name in FLIGHT_STACK if name in parameters]
+    local = {topic for name in members for topic in NODES[name].outputs(parameters[name])}
+    pairs = set()
+    owned: set[str] = set()
+    for name in [name for name in NODES if name in parameters]:
+        for topic in _node_inputs(name, parameters[name]):
+            if name not in members:
+                pairs.add((topic, name))
+            elif topic not in local and topic not in owned:
+                owned.add(topic)
+                pairs.add((topic, name))
     if "recorder" in parameters:
         pairs |= {(topic, "recorder") for topic in PLANT_OUTPUTS}
     return pairs

@@ -4,8 +4,11 @@ Two ways, same nodes and parameter files:
 
 * :class:`ProcessGraph` — every node its own OS process, started exactly as ``ros2 run`` would
   (``<exe> --ros-args --params-file <node>.yaml``), output to ``<bag>/../logs/<node>.log``;
+  the flight stack (bridge, observer, controller) is one process, ``flight_stack``
+  (:mod:`stvtol_bringup.flight_stack`), as on a vehicle;
 * :class:`ComposedGraph` — every node constructed in this process with the same
-  ``--ros-args --params-file`` arguments, all on one executor (SingleThreaded or Events).
+  ``--ros-args --params-file`` arguments, all on one executor (SingleThreaded or Events); the
+  flight stack's nodes hand their topics over inside it there too.
 
 :func:`supervise` drives either: it holds the run at the start gate (:class:`RunnerNode`),
 releases it, shows progress, and ends it when the plant finishes, when any node dies (naming it
@@ -30,7 +33,8 @@ from typing import Any
 
 from rclpy.executors import ExternalShutdownException
 
-from stvtol_bringup.graph import NODES
+from stvtol_bringup import flight_stack
+from stvtol_bringup.graph import FLIGHT_STACK, FLIGHT_STACK_PROCESS, NODES, process_of
 from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import RunPlan
 from stvtol_common.entry import EXECUTOR_ENV
@@ -114,8 +118,27 @@ class ProcessGraph:
         self.executor_kind = executor_kind
         self.processes: dict[str, subprocess.Popen] = {}
 
+    def commands(self) -> dict[str, list[str]]:
+        """Process name → command line, in start order (registry order, the flight stack at
+        its first member's place, the plant last)."""
+        commands: dict[str, list[str]] = {}
+        members = [name for name in FLIGHT_STACK if name in self.plan.parameters]
+        for name in self.plan.parameters:
+            if name in members:
+                if FLIGHT_STACK_PROCESS not in commands:
+                    files = [a for m in members
+                             for a in ("--params-file", str(self.parameter_files[m]))]
+                    commands[FLIGHT_STACK_PROCESS] = [
+                        resolve_executable("stvtol_bringup", "flight_stack"), *members,
+                        "--ros-args", *files]
+                continue
+            spec = NODES[name]
+            commands[name] = [resolve_executable(spec.package, spec.executable), "--ros-args",
+                              "--params-file", str(self.parameter_files[name])]
+        return commands
+
     def start(self) -> None:
-        """Spawn every node (registry order, plant last)."""
+        """Spawn every process (:meth:`commands`)."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         environment = dict(os.environ)
         environment.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -123,10 +146,7 @@ class ProcessGraph:
         if self.domain_id is not None:
             environment["ROS_DOMAIN_ID"] = str(self.domain_id)
         environment[EXECUTOR_ENV] = self.executor_kind  # read by stvtol_common.entry.run_node
-        for name in self.plan.parameters:
-            spec = NODES[name]
-            command = [resolve_executable(spec.package, spec.executable), "--ros-args",
-                       "--params-file", str(self.parameter_files[name])]
+        for name, command in self.commands().items():
             log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in stop()
             self.processes[name] = subprocess.Popen(
                 command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
@@ -140,7 +160,9 @@ class ProcessGraph:
             code = process.poll()
             if code is None or name == "plant":
                 continue
-            return RunOutcome(1, f"node '{name}' exited with status {code} before the end of "
+            what = (f"process '{name}' ({', '.join(self._members())})"
+                    if name == FLIGHT_STACK_PROCESS else f"node '{name}'")
+            return RunOutcome(1, f"{what} exited with status {code} before the end of "
                                  f"the run: {_last_line(self.log_dir / f'{name}.log')}")
         if plant is not None and plant.poll() is not None:
             return RunOutcome(plant.returncode, _last_line(self.log_dir / "plant.log"))
@@ -167,9 +189,12 @@ class ProcessGraph:
                     process.kill()
                     process.wait()
 
+    def _members(self) -> list[str]:
+        return [name for name in FLIGHT_STACK if name in self.plan.parameters]
+
     def kill(self, name: str) -> None:
-        """SIGKILL one node (used by tests)."""
-        self.processes[name].kill()
+        """SIGKILL the process of one node (used by tests)."""
+        self.processes[process_of(name)].kill()
 
 
 class ComposedGraph:
@@ -183,16 +208,29 @@ class ComposedGraph:
         self.outcome: RunOutcome | None = None
 
     def start(self) -> None:
-        """Construct every node with its params file (as ``--ros-args --params-file``)."""
+        """Construct every node with its params file (as ``--ros-args --params-file``); the
+        flight stack's members with one intra-process hand-over
+        (:func:`stvtol_bringup.flight_stack.build`)."""
+        def arguments(name: str) -> dict[str, Any]:
+            return {"context": self.context,
+                    "cli_args": ["--ros-args", "--params-file", str(self.parameter_files[name])]}
+
+        members = [name for name in FLIGHT_STACK if name in self.plan.parameters]
         for name in self.plan.parameters:
-            module_name, class_name = NODES[name].node_class.split(":")
-            node_class = getattr(importlib.import_module(module_name), class_name)
             try:
-                self.nodes[name] = node_class(
-                    context=self.context,
-                    cli_args=["--ros-args", "--params-file", str(self.parameter_files[name])])
+                if name in members:
+                    if members[0] in self.nodes:
+                        continue
+                    built = flight_stack.build(members, {m: arguments(m) for m in members})
+                    self.nodes.update(zip(members, built, strict=True))
+                    continue
+                module_name, class_name = NODES[name].node_class.split(":")
+                node_class = getattr(importlib.import_module(module_name), class_name)
+                self.nodes[name] = node_class(**arguments(name))
             except ValueError as error:
-                raise RuntimeError(f"node '{name}' failed to start: {error}") from error
+                who = (f"process '{FLIGHT_STACK_PROCESS}'" if name in members
+                       else f"node '{name}'")
+                raise RuntimeError(f"{who} failed to start: {error}") from error
 
     def node_of(self, error: BaseException) -> str:
         """Which of our nodes a callback exception came from (by the frames' ``self``)."""

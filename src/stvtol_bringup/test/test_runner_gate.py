@@ -45,16 +45,36 @@ def test_every_node_is_told_how_many_readers_each_planned_topic_has(tmp_path):
     plan = plan_run(load_scenario("paper_fawg_hover"), tmp_path, "ssmc", "scfo", 1)
     readers = dict(entry.rsplit(":", 1) for entry in plan.parameters["controller"]
                    ["expected_readers"])
-    assert readers["/stvtol/actuators/command"] == "2"  # plant, observer
+    # The observer takes the command inside the flight stack's process: only the plant's DDS
+    # reader counts; the odometry goes only to the recorder over DDS (found later).
+    assert readers["/stvtol/actuators/command"] == "1"
     assert readers["/stvtol/ground_truth/odom"] == "3"  # mocap emulator, fawg, recorder
-    assert readers["/stvtol/odom"] == "2"  # observer, controller
+    assert "/stvtol/odom" not in readers
     assert "/stvtol/controller/reference" not in readers  # only the recorder, found later
     assert all(params["expected_readers"] == plan.parameters["controller"]["expected_readers"]
                for params in plan.parameters.values())
     # The plant checks its own outputs before tick 0 from the same counts.
     assert plan.parameters["plant"]["wait_for_subscribers"] == [
-        "/clock:4", "/stvtol/ground_truth/odom:3", "/stvtol/imu:3",
-        "/stvtol/ground_truth/disturbance:1"]  # /clock: recorder, fawg, bridge, setpoint
+        "/clock:4", "/stvtol/ground_truth/odom:3", "/stvtol/imu:2",
+        "/stvtol/ground_truth/disturbance:1"]  # /clock: recorder, fawg, bridge, setpoint;
+    # the IMU: recorder and the flight stack (one DDS subscription for observer and controller)
+
+
+def test_the_flight_stack_subscribes_over_dds_only_to_what_it_does_not_publish(tmp_path):
+    from stvtol_bringup.graph import expected_subscriptions
+    from stvtol_bringup.scenario import load_scenario, plan_run
+
+    plan = plan_run(load_scenario("paper_fawg_hover"), tmp_path, "ssmc", "scfo", 1)
+    pairs = expected_subscriptions(plan.parameters)
+    members = {"bridge", "observer", "controller"}
+    flight_stack = sorted((topic, node) for topic, node in pairs if node in members)
+    assert flight_stack == [
+        ("/clock", "bridge"), ("/mocap/stvtol/pose", "bridge"),
+        ("/stvtol/imu", "controller"),  # the first member (registry order) takes it for both
+        ("/stvtol/setpoint", "controller")]
+    # Outside the flight stack nothing changes: each node its own subscriptions.
+    assert ("/stvtol/actuators/command", "plant") in pairs
+    assert ("/stvtol/imu", "recorder") in pairs
 
 
 def test_jobs_below_one_are_refused_with_the_reason(capsys):

@@ -43,13 +43,14 @@ def _named(name: str, reason: str) -> str:
 
 
 def run_node(
-    make_node: Callable[[], object],
+    make_node: Callable[[], object | Sequence[object]],
     argv: Sequence[str] | None = None,
     executor_kind: str = "single",
 ) -> int:
     """Initialise rclpy with ``argv``, build the node, spin it, and return the exit status.
 
-    ``make_node`` is called after ``rclpy.init`` and may raise ``ValueError`` (bad parameters)
+    ``make_node`` is called after ``rclpy.init`` and returns the node, or the nodes of one
+    process (all spun on one executor; the first to finish its run ends them all). It may raise ``ValueError`` (bad parameters)
     or an rclpy ``ParameterException`` (a params-file value of the wrong type): the message is
     printed as ``error: <node>: …`` and the status is 1, ``<node>`` being the executable's name.
     ``rclpy.init`` itself refuses arguments it cannot parse — a params file that is not valid
@@ -75,10 +76,11 @@ def run_node(
         reason = _RCL_SOURCE_LOCATION.sub("", str(error))
         print(f"error: {name}: cannot start: {reason}", file=sys.stderr, flush=True)
         return EXIT_FAILURE
-    node = None
+    nodes: list[object] = []
     status = EXIT_OK
     try:
-        node = make_node()
+        made = make_node()
+        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
         executor_kind = os.environ.get(EXECUTOR_ENV, executor_kind)
         if executor_kind == "events":
             from rclpy.experimental import EventsExecutor
@@ -88,12 +90,13 @@ def run_node(
             executor = SingleThreadedExecutor()
         else:
             raise ValueError(f"{EXECUTOR_ENV}={executor_kind!r}: expected 'single' or 'events'")
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         # The executor dispatches events until the node's run has finished (StvtolNode's
         # finished_future) or SPIN_TIMEOUT_S has passed, when Python regains control to see
         # SIGINT/SIGTERM (rclpy shuts the context down). One Python call per timeout, not one
         # per event (spin_once), which costs measurably more CPU per tick (docs/performance.md).
-        finished_future = getattr(node, "finished_future", None)
+        finished_future = _first_finished(nodes)
         while rclpy.ok():
             try:
                 if finished_future is None:
@@ -108,7 +111,7 @@ def run_node(
                 if rclpy.ok():
                     raise
                 break
-            if (finished := first_run_finished([node])) is not None:
+            if (finished := first_run_finished(nodes)) is not None:
                 raise finished
         status = EXIT_INTERRUPTED
     except RunFinished as finished:
@@ -122,7 +125,7 @@ def run_node(
         print(f"error: {_named(name, str(error))}", file=sys.stderr, flush=True)
         status = EXIT_FAILURE
     finally:
-        if node is not None:
+        for node in nodes:
             close = getattr(node, "close", None)
             if callable(close):
                 close()
@@ -130,3 +133,17 @@ def run_node(
         if rclpy.ok():
             rclpy.shutdown()
     return status
+
+
+def _first_finished(nodes: Sequence[object]) -> object | None:
+    """A future done once any of ``nodes`` has finished its run (their ``finished_future``);
+    None when none of them has one."""
+    futures = [f for node in nodes if (f := getattr(node, "finished_future", None)) is not None]
+    if len(futures) <= 1:
+        return futures[0] if futures else None
+    from rclpy.task import Future
+
+    first = Future()
+    for future in futures:
+        future.add_done_callback(lambda done: first.done() or first.set_result(done.result()))
+    return first

@@ -45,10 +45,12 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.task import Future
 
 from stvtol_common.compiled import warm
 from stvtol_common.entry import RunFinished
+from stvtol_common.intra_process import IntraProcess
 from stvtol_common.wire import (
     DECODED_TYPES,
     UndecodableMessageError,
@@ -76,8 +78,12 @@ class StvtolNode(Node):
     #: of a first call.
     kernel_modules: tuple[str, ...] = ()
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, intra_process: IntraProcess | None = None,
+                 **kwargs: Any) -> None:
         warm(self.kernel_modules)
+        #: The hand-over shared with the other nodes of this process, if any
+        #: (:mod:`stvtol_common.intra_process`); None: every topic over DDS.
+        self.intra_process = intra_process
         #: Received samples dropped because their payload did not decode, per topic.
         self.undecodable_messages: dict[str, int] = {}
         #: Done, with the RunFinished, once a callback has ended the run (the first one wins):
@@ -116,6 +122,11 @@ class StvtolNode(Node):
 
         return wrapped
 
+    def _entry(self, callback: Callable[..., Any]) -> Callable[..., Any]:
+        """A callback the executor calls: with an intra-process group, what it publishes is
+        handed over after it returns (:meth:`IntraProcess.entry`)."""
+        return callback if self.intra_process is None else self.intra_process.entry(callback)
+
     def create_publisher(self, *args: Any, event_callbacks: Any = None, **kwargs: Any) -> Any:
         """As :meth:`rclpy.node.Node.create_publisher`; no default event handlers."""
         if event_callbacks is None:
@@ -125,15 +136,26 @@ class StvtolNode(Node):
         self._match_before_first_publish(publisher)
         return publisher
 
-    @staticmethod
-    def _encoding(publisher: Any) -> None:
+    def _encoding(self, publisher: Any) -> None:
         """Let ``publisher.publish`` take rosbags message objects too (:mod:`stvtol_common.
         wire` builders): their CDR goes out as a serialized message. rclpy messages and bytes
-        are published as before."""
+        are published as before. With an intra-process group, the sample's CDR is also handed
+        to the process's own subscribers of the topic."""
         publish = publisher.publish
+        intra = self.intra_process
+        if intra is None:
+            def publish_any(message: Any) -> None:
+                publish(encode(message) if is_wire_message(message) else message)
+        else:
+            topic = publisher.topic_name
+            intra.add_publisher(topic)
 
-        def publish_any(message: Any) -> None:
-            publish(encode(message) if is_wire_message(message) else message)
+            def publish_any(message: Any) -> None:
+                data = encode(message) if is_wire_message(message) else message
+                publish(data)
+                if intra.wants(topic):
+                    intra.publish(topic, data if isinstance(data, bytes)
+                                  else serialize_message(data))
 
         publisher.publish = publish_any
 
@@ -192,9 +214,27 @@ class StvtolNode(Node):
         if decode is not None or (name in DECODED_TYPES and not kwargs.get("raw", False)):
             callback = self._decoding(topic, name, callback, decode)
             kwargs["raw"] = True
-        return super().create_subscription(msg_type, topic,
-                                           self._catching_run_finished(callback), *rest,
-                                           event_callbacks=event_callbacks, **kwargs)
+        callback = self._catching_run_finished(callback)
+        if self.intra_process is None:
+            return self.create_dds_subscription(msg_type, topic, self._entry(callback), *rest,
+                                                event_callbacks=event_callbacks, **kwargs)
+        # Kept for IntraProcess.connect(), as a callback of the sample's CDR bytes.
+        if not kwargs.get("raw", False):
+            typed = callback
+
+            def callback(data: bytes) -> Any:
+                return typed(deserialize_message(data, msg_type))
+        if len(rest) > 1:
+            raise TypeError("create_subscription in an intra-process group: pass only the QoS "
+                            "positionally")
+        qos = rest[0] if rest else kwargs.pop("qos_profile")
+        kwargs.update(event_callbacks=event_callbacks, raw=True)
+        return self.intra_process.add_subscription(self, msg_type, self.resolve_topic_name(topic),
+                                                   callback, qos, kwargs)
+
+    def create_dds_subscription(self, *args: Any, **kwargs: Any) -> Any:
+        """rclpy's own ``create_subscription`` (the callback as given)."""
+        return super().create_subscription(*args, **kwargs)
 
     def _decoding(self, topic: str, name: str, callback: Callable[[Any], Any],
                   decode: Callable[[bytes], Any] | None = None) -> Callable[[bytes], Any]:
@@ -219,7 +259,8 @@ class StvtolNode(Node):
     def create_timer(self, timer_period_sec: float, callback: Callable[..., Any],
                      *args: Any, **kwargs: Any) -> Any:
         """As :meth:`rclpy.node.Node.create_timer`; RunFinished is caught (see above)."""
-        return super().create_timer(timer_period_sec, self._catching_run_finished(callback),
+        return super().create_timer(timer_period_sec,
+                                    self._entry(self._catching_run_finished(callback)),
                                     *args, **kwargs)
 
 
