@@ -50,8 +50,9 @@ def run_node(
     """Initialise rclpy with ``argv``, build the node, spin it, and return the exit status.
 
     ``make_node`` is called after ``rclpy.init`` and returns the node, or the nodes of one
-    process (all spun on one executor; the first to finish its run ends them all). It may raise ``ValueError`` (bad parameters)
-    or an rclpy ``ParameterException`` (a params-file value of the wrong type): the message is
+    process (all spun on one executor; the first to finish its run ends them all). It may
+    raise ``ValueError`` (bad parameters) or an rclpy ``ParameterException`` (a params-file
+    value of the wrong type): the message is
     printed as ``error: <node>: …`` and the status is 1, ``<node>`` being the executable's name.
     ``rclpy.init`` itself refuses arguments it cannot parse — a params file that is not valid
     YAML, or is missing — with an ``RCLError``; that is reported the same way. A callback that
