@@ -12,8 +12,9 @@ on arrival, plus this process's own clock when it took the sample. It takes them
 measures). The processes share one
 machine, so these clocks are one clock; :func:`analyse` checks that they are consistent.
 
-Every second it also reads the CPU time of the flight-stack processes — the bridge, observer
-and controller nodes, found by the params file of the run they were started with
+Every second it also reads the CPU time of the flight stack — the bridge, observer and
+controller nodes, one ``flight_stack`` process as the graph runner starts them, found by the
+params files of the run they were started with
 (``/proc/<pid>/cmdline``) — summed over their threads (``/proc/<pid>/task/*/schedstat``, ns),
 together with the newest ``/clock`` tick: CPU per tick is the growth between the first and the
 last sample taken while the clock advanced.
@@ -136,7 +137,13 @@ def probe(run_dir: Path, out: Path) -> None:
         clock = samples["/clock"]
         newest = (stamp_to_nanoseconds(_decode("rosgraph_msgs/msg/Clock", clock[-1][3]).clock)
                   if clock else None)
-        cpu = {name: _cpu_ns(pid) for name, pid in state["pids"].items()}
+        processes: dict[int, list[str]] = {}
+        for name, pid in state["pids"].items():
+            processes.setdefault(pid, []).append(name)
+        # One entry per process: "flight_stack" when the three share one (the graph runner's
+        # way), else one per node.
+        cpu = {("flight_stack" if len(names) == len(FLIGHT_STACK) else "+".join(names)):
+               _cpu_ns(pid) for pid, names in processes.items()}
         cpu_samples.append({"clock_ns": newest, "cpu_ns": cpu})
 
     stop = threading.Event()
@@ -255,7 +262,7 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
     if len(changing) >= 2:
         first, last = changing[0], changing[-1]
         elapsed_ticks = (last["clock_ns"] - first["clock_ns"]) / period_ns
-        for name in FLIGHT_STACK:
+        for name in last["cpu_ns"]:
             a, b = first["cpu_ns"].get(name), last["cpu_ns"].get(name)
             if a is not None and b is not None and elapsed_ticks > 0:
                 cpu_per_tick[name] = (b - a) / elapsed_ticks / 1e3  # µs

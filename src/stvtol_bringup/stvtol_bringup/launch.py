@@ -90,11 +90,47 @@ def resolve_executable(package: str, executable: str) -> str:
     raise FileNotFoundError(f"executable '{executable}' of package '{package}' not found")
 
 
+#: Real-time mode: the SCHED_FIFO priority of each process whose timing is the experiment —
+#: the simulated world first (it stands for physics, which is never late: the plant's steps,
+#: the mocap capture, the wind), then the flight stack, as a vehicle runs its control
+#: processes. Every other process (the recorder, the runner, other work on the machine) keeps
+#: ordinary scheduling and gets the CPU the real-time ones leave (Linux keeps 5 % for it even
+#: then: ``kernel.sched_rt_runtime_us``).
+REALTIME_PRIORITIES = {"plant": 90, "mocap_emulator": 85, "fawg": 85, "dryden": 85,
+                       "setpoint": 85, FLIGHT_STACK_PROCESS: 80}
+
+
+def realtime_scheduling_refused() -> str | None:
+    """None when this machine lets a child process take SCHED_FIFO (root, CAP_SYS_NICE or an
+    RLIMIT_RTPRIO), else why not."""
+    try:
+        result = subprocess.run(
+            [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, "
+             "os.sched_param(1))"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as error:
+        return str(error)
+    if result.returncode == 0:
+        return None
+    lines = result.stderr.strip().splitlines()
+    return lines[-1] if lines else f"exit status {result.returncode}"
+
+
 def _terminate_with_parent() -> None:
     """In the child before exec: get SIGTERM if the runner dies (even by SIGKILL), so no node
     outlives its run (Linux ``prctl(PR_SET_PDEATHSIG)``); the nodes close cleanly on SIGTERM."""
     PR_SET_PDEATHSIG = 1
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _child_setup(priority: int | None) -> Any:
+    """The child's set-up before exec: :func:`_terminate_with_parent`, and SCHED_FIFO at
+    ``priority`` when given (every thread the process starts inherits it)."""
+    def setup() -> None:
+        _terminate_with_parent()
+        if priority is not None:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+
+    return setup
 
 
 def _last_line(path: Path) -> str:
@@ -117,6 +153,19 @@ class ProcessGraph:
         self.log_dir = log_dir
         self.executor_kind = executor_kind
         self.processes: dict[str, subprocess.Popen] = {}
+        #: Real-time mode: SCHED_FIFO priority per process (:data:`REALTIME_PRIORITIES`), or
+        #: empty where the machine refuses it; how, in words, in :attr:`scheduling`.
+        self.priorities: dict[str, int] = {}
+        self.scheduling = "lockstep: ordinary scheduling"
+        if plan.realtime:
+            refused = realtime_scheduling_refused()
+            if refused is None:
+                self.priorities = dict(REALTIME_PRIORITIES)
+                self.scheduling = ("real time: SCHED_FIFO, world 85–90, flight stack 80, the "
+                                   "rest ordinary")
+            else:
+                self.scheduling = (f"real time: ordinary scheduling (SCHED_FIFO refused here: "
+                                   f"{refused}); other work on the machine delays the run")
 
     def commands(self) -> dict[str, list[str]]:
         """Process name → command line, in start order (registry order, the flight stack at
@@ -146,11 +195,16 @@ class ProcessGraph:
         if self.domain_id is not None:
             environment["ROS_DOMAIN_ID"] = str(self.domain_id)
         environment[EXECUTOR_ENV] = self.executor_kind  # read by stvtol_common.entry.run_node
+        # One BLAS thread per process: nine processes share two cores, and OpenBLAS's idle
+        # threads spin — under SCHED_FIFO a spinning thread starves its own process's main
+        # thread (seen: a node's start stalled for minutes in scipy's expm).
+        environment.setdefault("OPENBLAS_NUM_THREADS", "1")
         for name, command in self.commands().items():
             log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in stop()
             self.processes[name] = subprocess.Popen(
                 command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                env=environment, start_new_session=True, preexec_fn=_terminate_with_parent)
+                env=environment, start_new_session=True,
+                preexec_fn=_child_setup(self.priorities.get(name)))
             log.close()  # the child holds its own descriptor
 
     def poll(self) -> RunOutcome | None:

@@ -122,6 +122,8 @@ def execute(
         else:
             graph = ProcessGraph(plan, parameter_files, run_dir / "logs", executor_kind,
                                  domain_id)
+            if plan.realtime and show_progress:
+                print(f"stvtol-sim: {graph.scheduling}", flush=True)
         outcome = supervise(plan, graph, runner, executor, start_timeout_s, run_timeout_s, stop)
         executor.remove_node(runner)
         runner.destroy_node()
