@@ -229,3 +229,42 @@ def test_ctrl_c_stops_concurrent_runs_and_starts_no_more(tmp_path):
         assert (bag / "metadata.yaml").is_file()
     leftovers = subprocess.run(["pgrep", "-f", str(root)], capture_output=True, text=True)
     assert leftovers.stdout.strip() == ""
+
+
+def test_a_real_time_run_gives_the_world_and_the_flight_stack_real_time_priority(
+        tmp_path, monkeypatch):
+    import os
+    from dataclasses import replace
+
+    from stvtol_bringup import launch
+    from stvtol_bringup.scenario import load_scenario, plan_run
+
+    scenario = replace(load_scenario("paper_fawg_hover"), duration_s=3.0)
+    plan = plan_run(scenario, tmp_path, realtime=True, output=tmp_path / "rt" / "bag")
+    plan.parameters["recorder"]["output"] = str(plan.output)
+    seen: dict[str, object] = {}
+    original = launch.ProcessGraph.start
+
+    def start(self):
+        original(self)
+        seen["scheduling"] = self.scheduling
+        for name, process in self.processes.items():
+            seen[name] = (os.sched_getscheduler(process.pid),
+                          os.sched_getparam(process.pid).sched_priority)
+
+    monkeypatch.setattr(launch.ProcessGraph, "start", start)
+    outcome = run(plan, tmp_path / "rt", composed=False, executor_kind="events")
+    assert outcome.ok, outcome.reason
+    assert set(seen) == {"scheduling", "recorder", "setpoint", "flight_stack", "mocap_emulator",
+                         "fawg", "plant"}  # the bridge, observer and controller: one process
+    if launch.realtime_scheduling_refused() is None:
+        assert "SCHED_FIFO" in seen["scheduling"]
+        assert seen["plant"] == (os.SCHED_FIFO, 90)
+        assert seen["mocap_emulator"] == seen["fawg"] == seen["setpoint"] == (os.SCHED_FIFO, 85)
+        assert seen["flight_stack"] == (os.SCHED_FIFO, 80)
+        assert seen["recorder"] == (os.SCHED_OTHER, 0)  # only what the experiment times
+    else:  # the machine refuses it: every process ordinary, and the run says why
+        assert "SCHED_FIFO refused" in seen["scheduling"]
+        assert all(seen[name] == (os.SCHED_OTHER, 0) for name in seen if name != "scheduling")
+    recorded = payloads(tmp_path / "rt" / "bag")
+    assert len(recorded["/stvtol/actuators/command"]) > 300  # the flight stack flew it

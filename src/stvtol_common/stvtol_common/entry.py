@@ -10,6 +10,7 @@ a malformed or missing ``--params-file`` included; no traceback), 130 on Ctrl-C.
 
 from __future__ import annotations
 
+import gc
 import os
 import re
 import sys
@@ -82,6 +83,12 @@ def run_node(
     try:
         made = make_node()
         nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+        # What exists now (modules, compiled kernels, the nodes) lives as long as the process:
+        # moved out of the cyclic collector's reach, so no tick ever pays a full collection
+        # over it (≈ 75 ms for the ≈ 10⁵ objects of a flight-stack process on the 2-core VM;
+        # 7 µs after the freeze).
+        gc.collect()
+        gc.freeze()
         executor_kind = os.environ.get(EXECUTOR_ENV, executor_kind)
         if executor_kind == "events":
             from rclpy.experimental import EventsExecutor
