@@ -49,6 +49,8 @@ import numpy as np
 #: The recorded topics: (topic, rclpy type as "package.msg:Name", wire type name).
 TOPICS = (
     ("/clock", "rosgraph_msgs.msg:Clock", "rosgraph_msgs/msg/Clock"),
+    ("/stvtol/ground_truth/odom", "nav_msgs.msg:Odometry", "nav_msgs/msg/Odometry"),
+    ("/stvtol/imu", "sensor_msgs.msg:Imu", "sensor_msgs/msg/Imu"),
     ("/mocap/stvtol/pose", "geometry_msgs.msg:PoseStamped", "geometry_msgs/msg/PoseStamped"),
     ("/stvtol/odom", "nav_msgs.msg:Odometry", "nav_msgs/msg/Odometry"),
     ("/stvtol/observer/state", "nav_msgs.msg:Odometry", "nav_msgs/msg/Odometry"),

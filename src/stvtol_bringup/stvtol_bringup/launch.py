@@ -90,14 +90,16 @@ def resolve_executable(package: str, executable: str) -> str:
     raise FileNotFoundError(f"executable '{executable}' of package '{package}' not found")
 
 
-#: Real-time mode: the SCHED_FIFO priority of each process whose timing is the experiment —
-#: the simulated world first (it stands for physics, which is never late: the plant's steps,
-#: the mocap capture, the wind), then the flight stack, as a vehicle runs its control
-#: processes. Every other process (the recorder, the runner, other work on the machine) keeps
-#: ordinary scheduling and gets the CPU the real-time ones leave (Linux keeps 5 % for it even
-#: then: ``kernel.sched_rt_runtime_us``).
-REALTIME_PRIORITIES = {"plant": 90, "mocap_emulator": 85, "fawg": 85, "dryden": 85,
-                       "setpoint": 85, FLIGHT_STACK_PROCESS: 80}
+#: Real-time mode: the SCHED_FIFO priority of each process whose timing is the experiment,
+#: by deadline. The plant first: it stands for physics, which is never late, and its steps are
+#: the clock. Then the capture chain, whose command is due before the plant's next step: the
+#: mocap emulator, then the flight stack, as a vehicle runs its control processes. Then the
+#: wind and setpoint nodes, whose samples are due a whole tick later (the plant holds them for
+#: its next step). Every other process (the recorder, the runner, other work on the machine)
+#: keeps ordinary scheduling and gets the CPU the real-time ones leave (Linux keeps 5 % for it
+#: even then: ``kernel.sched_rt_runtime_us``).
+REALTIME_PRIORITIES = {"plant": 90, "mocap_emulator": 85, FLIGHT_STACK_PROCESS: 80,
+                       "fawg": 75, "dryden": 75, "setpoint": 75}
 
 
 def realtime_scheduling_refused() -> str | None:
@@ -161,8 +163,8 @@ class ProcessGraph:
             refused = realtime_scheduling_refused()
             if refused is None:
                 self.priorities = dict(REALTIME_PRIORITIES)
-                self.scheduling = ("real time: SCHED_FIFO, world 85–90, flight stack 80, the "
-                                   "rest ordinary")
+                self.scheduling = ("real time: SCHED_FIFO, plant 90, mocap emulator 85, "
+                                   "flight stack 80, wind and setpoint 75, the rest ordinary")
             else:
                 self.scheduling = (f"real time: ordinary scheduling (SCHED_FIFO refused here: "
                                    f"{refused}); other work on the machine delays the run")
