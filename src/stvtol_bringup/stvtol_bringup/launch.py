@@ -124,13 +124,30 @@ def _terminate_with_parent() -> None:
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def _child_setup(priority: int | None) -> Any:
-    """The child's set-up before exec: :func:`_terminate_with_parent`, and SCHED_FIFO at
-    ``priority`` when given (every thread the process starts inherits it)."""
+#: Real-time mode on a machine with two cores or more: the processes of the capture chain
+#: (mocap emulator → flight stack, which never need the CPU at once) get the last core; the
+#: rest of the world's processes the others. The plant's step then never delays the chain.
+CAPTURE_CHAIN = ("mocap_emulator", FLIGHT_STACK_PROCESS)
+
+
+def realtime_cpus(name: str) -> set[int] | None:
+    """The CPUs a real-time process is pinned to (None: not pinned; one core: no pinning)."""
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2 or name not in REALTIME_PRIORITIES:
+        return None
+    return {cpus[-1]} if name in CAPTURE_CHAIN else set(cpus[:-1])
+
+
+def _child_setup(priority: int | None, cpus: set[int] | None = None) -> Any:
+    """The child's set-up before exec: :func:`_terminate_with_parent`, SCHED_FIFO at
+    ``priority`` and the CPUs ``cpus`` when given (every thread the process starts inherits
+    both)."""
     def setup() -> None:
         _terminate_with_parent()
         if priority is not None:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        if cpus is not None:
+            os.sched_setaffinity(0, cpus)
 
     return setup
 
@@ -206,7 +223,8 @@ class ProcessGraph:
             self.processes[name] = subprocess.Popen(
                 command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=environment, start_new_session=True,
-                preexec_fn=_child_setup(self.priorities.get(name)))
+                preexec_fn=_child_setup(self.priorities.get(name),
+                                        realtime_cpus(name) if self.priorities else None))
             log.close()  # the child holds its own descriptor
 
     def poll(self) -> RunOutcome | None:
