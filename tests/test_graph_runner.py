@@ -231,8 +231,7 @@ def test_ctrl_c_stops_concurrent_runs_and_starts_no_more(tmp_path):
     assert leftovers.stdout.strip() == ""
 
 
-def test_a_real_time_run_gives_the_world_and_the_flight_stack_real_time_priority(
-        tmp_path, monkeypatch):
+def test_a_real_time_run_favours_the_world_and_the_flight_stack(tmp_path, monkeypatch):
     import os
     from dataclasses import replace
 
@@ -249,22 +248,25 @@ def test_a_real_time_run_gives_the_world_and_the_flight_stack_real_time_priority
         original(self)
         seen["scheduling"] = self.scheduling
         for name, process in self.processes.items():
-            seen[name] = (os.sched_getscheduler(process.pid),
-                          os.sched_getparam(process.pid).sched_priority)
+            seen[name] = (os.getpriority(os.PRIO_PROCESS, process.pid),
+                          os.sched_getaffinity(process.pid))
 
     monkeypatch.setattr(launch.ProcessGraph, "start", start)
     outcome = run(plan, tmp_path / "rt", composed=False, executor_kind="events")
     assert outcome.ok, outcome.reason
     assert set(seen) == {"scheduling", "recorder", "setpoint", "flight_stack", "mocap_emulator",
                          "fawg", "plant"}  # the bridge, observer and controller: one process
+    cpus = sorted(os.sched_getaffinity(0))
     if launch.realtime_scheduling_refused() is None:
-        assert "SCHED_FIFO" in seen["scheduling"]
-        assert seen["plant"] == (os.SCHED_FIFO, 90)
-        assert seen["mocap_emulator"] == seen["fawg"] == seen["setpoint"] == (os.SCHED_FIFO, 85)
-        assert seen["flight_stack"] == (os.SCHED_FIFO, 80)
-        assert seen["recorder"] == (os.SCHED_OTHER, 0)  # only what the experiment times
+        assert "nice −20" in seen["scheduling"]
+        assert {seen[name][0] for name in ("plant", "mocap_emulator", "flight_stack")} == {-20}
+        assert seen["fawg"][0] == seen["setpoint"][0] == -10
+        assert seen["recorder"][0] == 0  # only what the experiment times is favoured
+        if len(cpus) >= 2:  # the capture chain on the last core, the rest of the world not
+            assert seen["mocap_emulator"][1] == seen["flight_stack"][1] == {cpus[-1]}
+            assert cpus[-1] not in seen["plant"][1]
     else:  # the machine refuses it: every process ordinary, and the run says why
-        assert "SCHED_FIFO refused" in seen["scheduling"]
-        assert all(seen[name] == (os.SCHED_OTHER, 0) for name in seen if name != "scheduling")
+        assert "refused" in seen["scheduling"]
+        assert all(seen[name][0] == 0 for name in seen if name != "scheduling")
     recorded = payloads(tmp_path / "rt" / "bag")
     assert len(recorded["/stvtol/actuators/command"]) > 300  # the flight stack flew it

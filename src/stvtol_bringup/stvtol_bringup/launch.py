@@ -90,25 +90,38 @@ def resolve_executable(package: str, executable: str) -> str:
     raise FileNotFoundError(f"executable '{executable}' of package '{package}' not found")
 
 
-#: Real-time mode: the SCHED_FIFO priority of each process whose timing is the experiment,
-#: by deadline. The plant first: it stands for physics, which is never late, and its steps are
-#: the clock. Then the capture chain, whose command is due before the plant's next step: the
-#: mocap emulator, then the flight stack, as a vehicle runs its control processes. Then the
-#: wind and setpoint nodes, whose samples are due a whole tick later (the plant holds them for
-#: its next step). Every other process (the recorder, the runner, other work on the machine)
-#: keeps ordinary scheduling and gets the CPU the real-time ones leave (Linux keeps 5 % for it
-#: even then: ``kernel.sched_rt_runtime_us``).
-REALTIME_PRIORITIES = {"plant": 90, "mocap_emulator": 85, FLIGHT_STACK_PROCESS: 80,
-                       "fawg": 75, "dryden": 75, "setpoint": 75}
+#: Real-time mode: the nice value of each process whose timing is the experiment (−20 is the
+#: most favoured; everything else — the recorder, the runner, other work on the machine —
+#: stays at 0 and gets ≈ 1 % of a core's share against a −20 process). The plant (it stands for
+#: physics, which is never late, and its steps are the clock) and the capture chain (mocap
+#: emulator → flight stack, whose command is due before the plant's next step) at −20; the
+#: wind and setpoint nodes, whose samples are due a whole tick later, at −10. Nice, not
+#: SCHED_FIFO: under SCHED_FIFO the flight stack's executor thread and Fast DDS's asynchronous
+#: writer thread, of equal priority, spun against each other for minutes (seen on the 2-core
+#: VM, intermittently); the fair scheduler cannot starve a thread that way.
+REALTIME_NICE = {"plant": -20, "mocap_emulator": -20, FLIGHT_STACK_PROCESS: -20,
+                 "fawg": -10, "dryden": -10, "setpoint": -10}
+
+
+def _set_nice(nice: int) -> None:
+    """Give this process (in a session of its own) the nice value ``nice``: its own and, where
+    the kernel groups each session's processes for fair scheduling (``sched_autogroup``), its
+    group's — otherwise a process's nice weighs only against its own session's processes, and
+    every node is a session of its own."""
+    os.setpriority(os.PRIO_PROCESS, 0, nice)
+    if os.path.exists("/proc/self/autogroup"):
+        with open("/proc/self/autogroup", "w") as autogroup:
+            autogroup.write(str(nice))
 
 
 def realtime_scheduling_refused() -> str | None:
-    """None when this machine lets a child process take SCHED_FIFO (root, CAP_SYS_NICE or an
-    RLIMIT_RTPRIO), else why not."""
+    """None when this machine lets a child process in a session of its own lower its nice
+    value to −20 (root or CAP_SYS_NICE), else why not."""
     try:
         result = subprocess.run(
-            [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, "
-             "os.sched_param(1))"], capture_output=True, text=True, timeout=30)
+            [sys.executable, "-c", "from stvtol_bringup.launch import _set_nice; "
+             "_set_nice(-20)"], capture_output=True, text=True, timeout=60,
+            start_new_session=True)
     except (OSError, subprocess.TimeoutExpired) as error:
         return str(error)
     if result.returncode == 0:
@@ -133,19 +146,18 @@ CAPTURE_CHAIN = ("mocap_emulator", FLIGHT_STACK_PROCESS)
 def realtime_cpus(name: str) -> set[int] | None:
     """The CPUs a real-time process is pinned to (None: not pinned; one core: no pinning)."""
     cpus = sorted(os.sched_getaffinity(0))
-    if len(cpus) < 2 or name not in REALTIME_PRIORITIES:
+    if len(cpus) < 2 or name not in REALTIME_NICE:
         return None
     return {cpus[-1]} if name in CAPTURE_CHAIN else set(cpus[:-1])
 
 
-def _child_setup(priority: int | None, cpus: set[int] | None = None) -> Any:
-    """The child's set-up before exec: :func:`_terminate_with_parent`, SCHED_FIFO at
-    ``priority`` and the CPUs ``cpus`` when given (every thread the process starts inherits
-    both)."""
+def _child_setup(nice: int | None, cpus: set[int] | None = None) -> Any:
+    """The child's set-up before exec: :func:`_terminate_with_parent`, the nice value ``nice``
+    and the CPUs ``cpus`` when given (every thread the process starts inherits both)."""
     def setup() -> None:
         _terminate_with_parent()
-        if priority is not None:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        if nice is not None:
+            _set_nice(nice)
         if cpus is not None:
             os.sched_setaffinity(0, cpus)
 
@@ -172,18 +184,19 @@ class ProcessGraph:
         self.log_dir = log_dir
         self.executor_kind = executor_kind
         self.processes: dict[str, subprocess.Popen] = {}
-        #: Real-time mode: SCHED_FIFO priority per process (:data:`REALTIME_PRIORITIES`), or
-        #: empty where the machine refuses it; how, in words, in :attr:`scheduling`.
-        self.priorities: dict[str, int] = {}
+        #: Real-time mode: nice value per process (:data:`REALTIME_NICE`), or empty where the
+        #: machine refuses it; how, in words, in :attr:`scheduling`.
+        self.nice: dict[str, int] = {}
         self.scheduling = "lockstep: ordinary scheduling"
         if plan.realtime:
             refused = realtime_scheduling_refused()
             if refused is None:
-                self.priorities = dict(REALTIME_PRIORITIES)
-                self.scheduling = ("real time: SCHED_FIFO, plant 90, mocap emulator 85, "
-                                   "flight stack 80, wind and setpoint 75, the rest ordinary")
+                self.nice = dict(REALTIME_NICE)
+                self.scheduling = ("real time: plant, mocap emulator and flight stack at nice "
+                                   "−20 (the emulator and flight stack on the last core), wind "
+                                   "and setpoint −10, the rest 0")
             else:
-                self.scheduling = (f"real time: ordinary scheduling (SCHED_FIFO refused here: "
+                self.scheduling = (f"real time: ordinary scheduling (nice −20 refused here: "
                                    f"{refused}); other work on the machine delays the run")
 
     def commands(self) -> dict[str, list[str]]:
@@ -215,16 +228,15 @@ class ProcessGraph:
             environment["ROS_DOMAIN_ID"] = str(self.domain_id)
         environment[EXECUTOR_ENV] = self.executor_kind  # read by stvtol_common.entry.run_node
         # One BLAS thread per process: nine processes share two cores, and OpenBLAS's idle
-        # threads spin — under SCHED_FIFO a spinning thread starves its own process's main
-        # thread (seen: a node's start stalled for minutes in scipy's expm).
+        # threads spin after each call.
         environment.setdefault("OPENBLAS_NUM_THREADS", "1")
         for name, command in self.commands().items():
             log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in stop()
             self.processes[name] = subprocess.Popen(
                 command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=environment, start_new_session=True,
-                preexec_fn=_child_setup(self.priorities.get(name),
-                                        realtime_cpus(name) if self.priorities else None))
+                preexec_fn=_child_setup(self.nice.get(name),
+                                        realtime_cpus(name) if self.nice else None))
             log.close()  # the child holds its own descriptor
 
     def poll(self) -> RunOutcome | None:
