@@ -32,7 +32,16 @@ from dataclasses import replace
 from pathlib import Path
 
 from stvtol_bringup.contract import CONTRACT_TYPES
-from stvtol_bringup.graph import COMMAND, GROUND_TRUTH, IMU, expected_subscriptions, reader_counts
+from stvtol_bringup.graph import (
+    COMMAND,
+    FLIGHT_STACK,
+    FLIGHT_STACK_PROCESS,
+    GROUND_TRUTH,
+    IMU,
+    expected_subscriptions,
+    process_of,
+    reader_counts,
+)
 from stvtol_bringup.ros_types import import_message_type
 from stvtol_common.domain import reserve_domain_id
 from stvtol_common.wire import TYPESTORE, encode
@@ -68,6 +77,7 @@ TYPES = {**CONTRACT_TYPES, "/mocap/stvtol/pose": "geometry_msgs/msg/PoseStamped"
 NOT_TRIGGERS: dict[str, frozenset[str]] = {
     "observer": frozenset({COMMAND}),
     "bridge": frozenset({"/clock"}),
+    "flight_stack": frozenset({"/clock"}),
 }
 
 
@@ -171,6 +181,12 @@ def relay_graph(parameters: dict, ticks: int) -> tuple[float, float]:
     inputs = {name: sorted(t for t, n in pairs if n == name and t in published)
               for name in parameters}
     inputs["recorder"] = sorted(published)
+    # The flight stack is one process (stvtol_bringup.flight_stack): one relay with its
+    # members' DDS subscriptions, publishing all their outputs once it holds tick k on them.
+    members = [name for name in FLIGHT_STACK if name in parameters]
+    if members:
+        outputs[FLIGHT_STACK_PROCESS] = tuple(t for m in members for t in outputs.pop(m))
+        inputs[FLIGHT_STACK_PROCESS] = sorted({t for m in members for t in inputs.pop(m)})
     readers = reader_counts(parameters)
     readers.update({t: readers.get(t, 0) for t in published})
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
@@ -178,7 +194,7 @@ def relay_graph(parameters: dict, ticks: int) -> tuple[float, float]:
     env["ROS_DOMAIN_ID"] = str(reservation.domain_id)
     try:
         processes = []
-        for name in parameters:
+        for name in inputs:
             triggers = [t for t in inputs[name] if t not in NOT_TRIGGERS.get(name, ())]
             spec = {"name": name, "ticks": ticks, "inputs": inputs[name], "triggers": triggers,
                     "outputs": list(outputs[name]),
@@ -238,7 +254,8 @@ def main() -> int:
     long_cpu, long_wall = real_graph(scenario, 2 * args.seconds)
     real_cpu, real_wall = long_cpu - short_cpu, long_wall - short_wall
     per_tick = {"relays": relay_cpu / ticks, "real": real_cpu / ticks}
-    print(f"{args.scenario}, {len(plan.parameters)} processes, {ticks} ticks at {rate:g} Hz")
+    processes = len({process_of(name) for name in plan.parameters})
+    print(f"{args.scenario}, {processes} processes, {ticks} ticks at {rate:g} Hz")
     print(f"   relay graph (messaging only): {1e3 * per_tick['relays']:6.2f} ms CPU/tick, "
           f"real-time factor {args.seconds / relay_wall:5.2f}")
     print(f"   real graph:                   {1e3 * per_tick['real']:6.2f} ms CPU/tick, "
