@@ -32,6 +32,11 @@ message conversion (:mod:`stvtol_common.wire`); a payload that does not decode i
 counted in :attr:`StvtolNode.undecodable_messages` and logged with its topic. Publishers take
 rosbags message objects (the :mod:`stvtol_common.wire` builders) as well as rclpy messages, and
 publish the former's CDR as a serialized message.
+
+Nodes built with one :class:`~stvtol_common.intra_process.IntraProcess` (``intra_process=``;
+the flight stack, :mod:`stvtol_bringup.flight_stack`) hand the topics published among them to
+each other inside the process and subscribe over DDS only to the others, once per topic; their
+subscriptions are made when the group is connected, after every node exists.
 """
 
 from __future__ import annotations
