@@ -152,7 +152,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="run directory (default bags/<scenario>/<label>)")
     run.add_argument("--composed", action="store_true",
                      help="all nodes in this process on one executor (default: one process "
-                          "per node, as ros2 run)")
+                          "per node, as ros2 run, the flight stack's three nodes one process)")
     run.add_argument("--executor", choices=("single", "events"), default="single",
                      help="rclpy executor of every node (and of the composed process): "
                           "SingleThreadedExecutor or the experimental EventsExecutor (faster)")
