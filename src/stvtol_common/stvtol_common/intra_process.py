@@ -19,7 +19,9 @@ timer) is delivered after that callback has returned, from a FIFO queue — no c
 ever runs inside another callback of the same process, as with an executor.
 
 Subscriptions are made by :meth:`connect`, once every node of the process exists (a topic is
-local when any of them publishes it, whatever the order they were built in).
+local when any of them publishes it, whatever the order they were built in). The group is not
+thread-safe: its nodes are spun by one single-threaded executor (rclpy's SingleThreadedExecutor
+or EventsExecutor, which run subscription and timer callbacks alike on the spinning thread).
 """
 
 from __future__ import annotations
