@@ -34,11 +34,11 @@ from pathlib import Path
 from stvtol_bringup.contract import CONTRACT_TYPES
 from stvtol_bringup.graph import (
     COMMAND,
-    FLIGHT_STACK,
     FLIGHT_STACK_PROCESS,
     GROUND_TRUTH,
     IMU,
     expected_subscriptions,
+    flight_stack_members,
     process_of,
     reader_counts,
 )
@@ -183,7 +183,7 @@ def relay_graph(parameters: dict, ticks: int) -> tuple[float, float]:
     inputs["recorder"] = sorted(published)
     # The flight stack is one process (stvtol_bringup.flight_stack): one relay with its
     # members' DDS subscriptions, publishing all their outputs once it holds tick k on them.
-    members = [name for name in FLIGHT_STACK if name in parameters]
+    members = flight_stack_members(parameters)
     if members:
         outputs[FLIGHT_STACK_PROCESS] = tuple(t for m in members for t in outputs.pop(m))
         inputs[FLIGHT_STACK_PROCESS] = sorted({t for m in members for t in inputs.pop(m)})

@@ -46,6 +46,8 @@ from typing import Any
 
 import numpy as np
 
+from stvtol_bringup.graph import FLIGHT_STACK, FLIGHT_STACK_PROCESS
+
 #: The recorded topics: (topic, rclpy type as "package.msg:Name", wire type name).
 TOPICS = (
     ("/clock", "rosgraph_msgs.msg:Clock", "rosgraph_msgs/msg/Clock"),
@@ -58,8 +60,6 @@ TOPICS = (
     ("/stvtol/plant/status", "diagnostic_msgs.msg:DiagnosticArray",
      "diagnostic_msgs/msg/DiagnosticArray"),
 )
-#: The flight stack: the nodes a vehicle's companion computer would run.
-FLIGHT_STACK = ("bridge", "observer", "controller")
 #: How often [s] the probe takes what its subscriptions hold. DDS sets each sample's received
 #: timestamp on arrival, so batching costs no precision, only the per-sample wake-ups
 #: (depth 1000 holds 5 s of a 200 Hz topic).
@@ -144,7 +144,7 @@ def probe(run_dir: Path, out: Path) -> None:
             processes.setdefault(pid, []).append(name)
         # One entry per process: "flight_stack" when the three share one (the graph runner's
         # way), else one per node.
-        cpu = {("flight_stack" if len(names) == len(FLIGHT_STACK) else "+".join(names)):
+        cpu = {(FLIGHT_STACK_PROCESS if len(names) == len(FLIGHT_STACK) else "+".join(names)):
                _cpu_ns(pid) for pid, names in processes.items()}
         cpu_samples.append({"clock_ns": newest, "cpu_ns": cpu})
 

@@ -103,6 +103,11 @@ FLIGHT_STACK = tuple(name for name in NODES if name in ("controller", "observer"
 FLIGHT_STACK_PROCESS = "flight_stack"
 
 
+def flight_stack_members(parameters: Mapping[str, Any]) -> list[str]:
+    """The flight-stack nodes a plan has (its ``parameters`` by node), in build order."""
+    return [name for name in FLIGHT_STACK if name in parameters]
+
+
 def process_of(name: str) -> str:
     """The process a node runs in: ``flight_stack`` for the flight stack, else its own."""
     return FLIGHT_STACK_PROCESS if name in FLIGHT_STACK else name
@@ -120,7 +125,7 @@ def expected_subscriptions(parameters: Mapping[str, Mapping[str, Any]]) -> set[t
     node with ``use_sim_time`` also subscribes to ``/clock``; the recorder to every plant
     output). The flight stack's members subscribe over DDS only to topics none of them
     publishes, each once, on the first member (registry order) that takes it."""
-    members = [name for name in FLIGHT_STACK if name in parameters]
+    members = flight_stack_members(parameters)
     local = {topic for name in members for topic in NODES[name].outputs(parameters[name])}
     pairs = set()
     owned: set[str] = set()

@@ -34,9 +34,20 @@ from typing import Any
 from rclpy.executors import ExternalShutdownException
 
 from stvtol_bringup import flight_stack
-from stvtol_bringup.graph import FLIGHT_STACK, FLIGHT_STACK_PROCESS, NODES, process_of
+from stvtol_bringup.graph import (
+    FLIGHT_STACK_PROCESS,
+    NODES,
+    flight_stack_members,
+    process_of,
+)
 from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import RunPlan
+from stvtol_bringup.scheduling import (
+    REALTIME_NICE,
+    realtime_cpus,
+    realtime_scheduling_refused,
+    set_nice,
+)
 from stvtol_common.entry import EXECUTOR_ENV
 from stvtol_common.node import first_run_finished
 from stvtol_dynamics.simulator import Outcome
@@ -90,65 +101,11 @@ def resolve_executable(package: str, executable: str) -> str:
     raise FileNotFoundError(f"executable '{executable}' of package '{package}' not found")
 
 
-#: Real-time mode: the nice value of each process whose timing is the experiment (−20 is the
-#: most favoured; everything else — the recorder, the runner, other work on the machine —
-#: stays at 0 and gets ≈ 1 % of a core's share against a −20 process). The plant (it stands for
-#: physics, which is never late, and its steps are the clock) and the capture chain (mocap
-#: emulator → flight stack, whose command is due before the plant's next step) at −20; the
-#: wind and setpoint nodes, whose samples are due a whole tick later, at −10. Nice, not
-#: SCHED_FIFO: under SCHED_FIFO the flight stack's executor thread and Fast DDS's asynchronous
-#: writer thread, of equal priority, spun against each other for minutes (seen on the 2-core
-#: VM, intermittently); the fair scheduler cannot starve a thread that way.
-REALTIME_NICE = {"plant": -20, "mocap_emulator": -20, FLIGHT_STACK_PROCESS: -20,
-                 "fawg": -10, "dryden": -10, "setpoint": -10}
-
-
-def _set_nice(nice: int) -> None:
-    """Give this process (in a session of its own) the nice value ``nice``: its own and, where
-    the kernel groups each session's processes for fair scheduling (``sched_autogroup``), its
-    group's — otherwise a process's nice weighs only against its own session's processes, and
-    every node is a session of its own."""
-    os.setpriority(os.PRIO_PROCESS, 0, nice)
-    if os.path.exists("/proc/self/autogroup"):
-        with open("/proc/self/autogroup", "w") as autogroup:
-            autogroup.write(str(nice))
-
-
-def realtime_scheduling_refused() -> str | None:
-    """None when this machine lets a child process in a session of its own lower its nice
-    value to −20 (root or CAP_SYS_NICE), else why not."""
-    try:
-        result = subprocess.run(
-            [sys.executable, "-c", "from stvtol_bringup.launch import _set_nice; "
-             "_set_nice(-20)"], capture_output=True, text=True, timeout=60,
-            start_new_session=True)
-    except (OSError, subprocess.TimeoutExpired) as error:
-        return str(error)
-    if result.returncode == 0:
-        return None
-    lines = result.stderr.strip().splitlines()
-    return lines[-1] if lines else f"exit status {result.returncode}"
-
-
 def _terminate_with_parent() -> None:
     """In the child before exec: get SIGTERM if the runner dies (even by SIGKILL), so no node
     outlives its run (Linux ``prctl(PR_SET_PDEATHSIG)``); the nodes close cleanly on SIGTERM."""
     PR_SET_PDEATHSIG = 1
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
-#: Real-time mode on a machine with two cores or more: the processes of the capture chain
-#: (mocap emulator → flight stack, which never need the CPU at once) get the last core; the
-#: rest of the world's processes the others. The plant's step then never delays the chain.
-CAPTURE_CHAIN = ("mocap_emulator", FLIGHT_STACK_PROCESS)
-
-
-def realtime_cpus(name: str) -> set[int] | None:
-    """The CPUs a real-time process is pinned to (None: not pinned; one core: no pinning)."""
-    cpus = sorted(os.sched_getaffinity(0))
-    if len(cpus) < 2 or name not in REALTIME_NICE:
-        return None
-    return {cpus[-1]} if name in CAPTURE_CHAIN else set(cpus[:-1])
 
 
 def _child_setup(nice: int | None, cpus: set[int] | None = None) -> Any:
@@ -157,7 +114,7 @@ def _child_setup(nice: int | None, cpus: set[int] | None = None) -> Any:
     def setup() -> None:
         _terminate_with_parent()
         if nice is not None:
-            _set_nice(nice)
+            set_nice(nice)
         if cpus is not None:
             os.sched_setaffinity(0, cpus)
 
@@ -203,7 +160,7 @@ class ProcessGraph:
         """Process name → command line, in start order (registry order, the flight stack at
         its first member's place, the plant last)."""
         commands: dict[str, list[str]] = {}
-        members = [name for name in FLIGHT_STACK if name in self.plan.parameters]
+        members = flight_stack_members(self.plan.parameters)
         for name in self.plan.parameters:
             if name in members:
                 if FLIGHT_STACK_PROCESS not in commands:
@@ -246,7 +203,7 @@ class ProcessGraph:
             code = process.poll()
             if code is None or name == "plant":
                 continue
-            what = (f"process '{name}' ({', '.join(self._members())})"
+            what = (f"process '{name}' ({', '.join(flight_stack_members(self.plan.parameters))})"
                     if name == FLIGHT_STACK_PROCESS else f"node '{name}'")
             return RunOutcome(1, f"{what} exited with status {code} before the end of "
                                  f"the run: {_last_line(self.log_dir / f'{name}.log')}")
@@ -275,9 +232,6 @@ class ProcessGraph:
                     process.kill()
                     process.wait()
 
-    def _members(self) -> list[str]:
-        return [name for name in FLIGHT_STACK if name in self.plan.parameters]
-
     def kill(self, name: str) -> None:
         """SIGKILL the process of one node (used by tests)."""
         self.processes[process_of(name)].kill()
@@ -301,7 +255,7 @@ class ComposedGraph:
             return {"context": self.context,
                     "cli_args": ["--ros-args", "--params-file", str(self.parameter_files[name])]}
 
-        members = [name for name in FLIGHT_STACK if name in self.plan.parameters]
+        members = flight_stack_members(self.plan.parameters)
         for name in self.plan.parameters:
             try:
                 if name in members:

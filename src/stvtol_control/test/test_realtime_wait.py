@@ -42,6 +42,18 @@ def _odometry(tick: int) -> bytes:
         tick * CLOCK.period_ns, (0.0, 0.0, -1.0), HOVER, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
+def _controller_inputs(calls: dict[str, object], tick: int, imu: bool = True) -> None:
+    """Hand the controller tick ``tick``'s observer state and disturbance at hover, and its IMU
+    sample unless ``imu`` is False (lost on the way)."""
+    encoders = ControlEncoders()
+    calls["/stvtol/observer/state"](encoders.state(tick * CLOCK.period_ns, 0.0, -1.0, 0.0, 0.0,
+                                                   math.pi / 2, 0.0))
+    calls["/stvtol/observer/disturbance"](encoders.disturbance(tick * CLOCK.period_ns, 0.0,
+                                                               0.0))
+    if imu:
+        calls["/stvtol/imu"](_imu(tick))
+
+
 def test_the_realtime_observer_holds_a_tick_for_its_capture_and_goes_on_without_a_lost_one(
         ros_context):
     observer = ObserverNode(context=ros_context, parameter_overrides=_params(
@@ -72,21 +84,13 @@ def test_the_realtime_controller_holds_a_tick_for_its_capture(ros_context):
         lockstep=False, odom_divisor=1, odom_latency_ticks=1, odom_wait_timeout_s=30.0))
     try:
         calls = _callbacks(controller)
-        encoders = ControlEncoders()
         odom = calls["/stvtol/odom"]
         odom(_odometry(0))  # tick 1's capture: tick 1 needs nothing more once its inputs come
 
-        def inputs(tick: int) -> None:
-            calls["/stvtol/observer/state"](encoders.state(tick * CLOCK.period_ns, 0.0, -1.0,
-                                                           0.0, 0.0, math.pi / 2, 0.0))
-            calls["/stvtol/observer/disturbance"](encoders.disturbance(
-                tick * CLOCK.period_ns, 0.0, 0.0))
-            calls["/stvtol/imu"](_imu(tick))
-
-        inputs(0)
-        inputs(1)
+        _controller_inputs(calls, 0)
+        _controller_inputs(calls, 1)
         assert controller.counters["commands"] == 2 and controller.next_tick == 2
-        inputs(2)  # expects the capture of tick 1: held
+        _controller_inputs(calls, 2)  # expects the capture of tick 1: held
         assert controller.counters["commands"] == 2
         odom(_odometry(1))
         assert controller.counters["commands"] == 3
@@ -116,21 +120,12 @@ def test_the_realtime_controller_gives_up_a_tick_that_lost_its_imu_once_a_later_
         lockstep=False, odom_divisor=0))
     try:
         calls = _callbacks(controller)
-        encoders = ControlEncoders()
         calls["/stvtol/odom"](_odometry(0))
 
-        def inputs(tick: int, imu: bool = True) -> None:
-            calls["/stvtol/observer/state"](encoders.state(tick * CLOCK.period_ns, 0.0, -1.0,
-                                                           0.0, 0.0, math.pi / 2, 0.0))
-            calls["/stvtol/observer/disturbance"](encoders.disturbance(
-                tick * CLOCK.period_ns, 0.0, 0.0))
-            if imu:
-                calls["/stvtol/imu"](_imu(tick))
-
-        inputs(0)
-        inputs(1, imu=False)  # its IMU sample is lost: tick 1 cannot complete
+        _controller_inputs(calls, 0)
+        _controller_inputs(calls, 1, imu=False)  # its IMU sample is lost: tick 1 cannot complete
         assert controller.counters["commands"] == 1 and controller.next_tick == 1
-        inputs(2)
+        _controller_inputs(calls, 2)
         assert controller.counters["commands"] == 2 and controller.next_tick == 3
         assert controller.counters["ticks_skipped"] == 1
     finally:
