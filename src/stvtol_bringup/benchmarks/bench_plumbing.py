@@ -39,7 +39,7 @@ from stvtol_bringup.graph import (
     IMU,
     expected_subscriptions,
     flight_stack_members,
-    process_of,
+    processes,
     reader_counts,
 )
 from stvtol_bringup.ros_types import import_message_type
@@ -254,8 +254,8 @@ def main() -> int:
     long_cpu, long_wall = real_graph(scenario, 2 * args.seconds)
     real_cpu, real_wall = long_cpu - short_cpu, long_wall - short_wall
     per_tick = {"relays": relay_cpu / ticks, "real": real_cpu / ticks}
-    processes = len({process_of(name) for name in plan.parameters})
-    print(f"{args.scenario}, {processes} processes, {ticks} ticks at {rate:g} Hz")
+    print(f"{args.scenario}, {len(processes(plan.parameters))} processes, {ticks} ticks at "
+          f"{rate:g} Hz")
     print(f"   relay graph (messaging only): {1e3 * per_tick['relays']:6.2f} ms CPU/tick, "
           f"real-time factor {args.seconds / relay_wall:5.2f}")
     print(f"   real graph:                   {1e3 * per_tick['real']:6.2f} ms CPU/tick, "

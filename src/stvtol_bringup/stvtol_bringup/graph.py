@@ -113,6 +113,12 @@ def process_of(name: str) -> str:
     return FLIGHT_STACK_PROCESS if name in FLIGHT_STACK else name
 
 
+def processes(parameters: Mapping[str, Any]) -> list[str]:
+    """The processes a plan runs, in start order: its nodes' (``parameters`` in registry
+    order), the flight stack at its first member's place."""
+    return list(dict.fromkeys(process_of(name) for name in parameters))
+
+
 def _node_inputs(name: str, params: Mapping[str, Any]) -> list[str]:
     inputs = list(NODES[name].inputs(params))
     if params.get("use_sim_time") and "/clock" not in inputs:

@@ -39,6 +39,7 @@ from stvtol_bringup.graph import (
     NODES,
     flight_stack_members,
     process_of,
+    processes,
 )
 from stvtol_bringup.runner_node import RunnerNode
 from stvtol_bringup.scenario import RunPlan
@@ -160,19 +161,17 @@ class ProcessGraph:
         """Process name → command line, in start order (registry order, the flight stack at
         its first member's place, the plant last)."""
         commands: dict[str, list[str]] = {}
-        members = flight_stack_members(self.plan.parameters)
-        for name in self.plan.parameters:
-            if name in members:
-                if FLIGHT_STACK_PROCESS not in commands:
-                    files = [a for m in members
-                             for a in ("--params-file", str(self.parameter_files[m]))]
-                    commands[FLIGHT_STACK_PROCESS] = [
-                        resolve_executable("stvtol_bringup", "flight_stack"), *members,
-                        "--ros-args", *files]
-                continue
-            spec = NODES[name]
-            commands[name] = [resolve_executable(spec.package, spec.executable), "--ros-args",
-                              "--params-file", str(self.parameter_files[name])]
+        for name in processes(self.plan.parameters):
+            if name == FLIGHT_STACK_PROCESS:
+                members = flight_stack_members(self.plan.parameters)
+                files = [a for m in members
+                         for a in ("--params-file", str(self.parameter_files[m]))]
+                commands[name] = [resolve_executable("stvtol_bringup", "flight_stack"),
+                                  *members, "--ros-args", *files]
+            else:
+                spec = NODES[name]
+                commands[name] = [resolve_executable(spec.package, spec.executable),
+                                  "--ros-args", "--params-file", str(self.parameter_files[name])]
         return commands
 
     def start(self) -> None:
@@ -255,22 +254,19 @@ class ComposedGraph:
             return {"context": self.context,
                     "cli_args": ["--ros-args", "--params-file", str(self.parameter_files[name])]}
 
-        members = flight_stack_members(self.plan.parameters)
-        for name in self.plan.parameters:
+        for name in processes(self.plan.parameters):
             try:
-                if name in members:
-                    if members[0] in self.nodes:
-                        continue
+                if name == FLIGHT_STACK_PROCESS:
+                    members = flight_stack_members(self.plan.parameters)
                     built = flight_stack.build(members, {m: arguments(m) for m in members})
                     self.nodes.update(zip(members, built, strict=True))
-                    continue
-                module_name, class_name = NODES[name].node_class.split(":")
-                node_class = getattr(importlib.import_module(module_name), class_name)
-                self.nodes[name] = node_class(**arguments(name))
+                else:
+                    module_name, class_name = NODES[name].node_class.split(":")
+                    node_class = getattr(importlib.import_module(module_name), class_name)
+                    self.nodes[name] = node_class(**arguments(name))
             except ValueError as error:
-                who = (f"process '{FLIGHT_STACK_PROCESS}'" if name in members
-                       else f"node '{name}'")
-                raise RuntimeError(f"{who} failed to start: {error}") from error
+                what = "process" if name == FLIGHT_STACK_PROCESS else "node"
+                raise RuntimeError(f"{what} '{name}' failed to start: {error}") from error
 
     def node_of(self, error: BaseException) -> str:
         """Which of our nodes a callback exception came from (by the frames' ``self``)."""
