@@ -28,6 +28,12 @@ from stvtol_common.entry import run_node
 from stvtol_common.intra_process import IntraProcess
 
 
+def node_class(name: str) -> type:
+    """The class of the graph's node ``name`` (its registry entry, "module:Class")."""
+    module_name, class_name = NODES[name].node_class.split(":")
+    return getattr(importlib.import_module(module_name), class_name)
+
+
 def build(members: Sequence[str], node_arguments: dict[str, dict[str, Any]] | None = None
           ) -> list[Any]:
     """Construct ``members`` (in :data:`FLIGHT_STACK` order) with one :class:`IntraProcess`
@@ -42,10 +48,8 @@ def build(members: Sequence[str], node_arguments: dict[str, dict[str, Any]] | No
     nodes: list[Any] = []
     try:
         for name in [n for n in FLIGHT_STACK if n in members]:
-            module_name, class_name = NODES[name].node_class.split(":")
-            node_class = getattr(importlib.import_module(module_name), class_name)
-            nodes.append(node_class(intra_process=intra,
-                                    **(node_arguments or {}).get(name, {})))
+            nodes.append(node_class(name)(intra_process=intra,
+                                          **(node_arguments or {}).get(name, {})))
         intra.connect()
     except BaseException:
         for node in nodes:

@@ -19,7 +19,6 @@ recorder last so that the bag is complete. Nothing keeps running afterwards.
 from __future__ import annotations
 
 import ctypes
-import importlib
 import os
 import signal
 import subprocess
@@ -261,9 +260,7 @@ class ComposedGraph:
                     built = flight_stack.build(members, {m: arguments(m) for m in members})
                     self.nodes.update(zip(members, built, strict=True))
                 else:
-                    module_name, class_name = NODES[name].node_class.split(":")
-                    node_class = getattr(importlib.import_module(module_name), class_name)
-                    self.nodes[name] = node_class(**arguments(name))
+                    self.nodes[name] = flight_stack.node_class(name)(**arguments(name))
             except ValueError as error:
                 what = "process" if name == FLIGHT_STACK_PROCESS else "node"
                 raise RuntimeError(f"{what} '{name}' failed to start: {error}") from error
