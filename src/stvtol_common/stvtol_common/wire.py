@@ -208,20 +208,51 @@ def joint_state(stamp: Any, names: list[str], positions: ArrayLike) -> Any:
 # time. Building rosbags objects for a whole message (11 nested objects for an Odometry, two
 # 36-element covariance arrays) and serializing them back costs them more than their compiled
 # kernels; so they read the fields they use straight from the CDR (``*_fields`` below, every
-# field's bytes still checked to be there) and publish from a preallocated CDR image of a
-# message whose frame ids and joint names never change (``*Encoder``), writing only the values
-# into it. The bytes are those :func:`encode` makes of the same message (checked when an
-# encoder is built, and tested).
+# field's bytes still checked to be there) and publish a message whose frame ids and joint
+# names never change with one precompiled struct (``*Encoder``), its constant bytes (frame
+# ids, names, alignment) given as they are and only the stamp and values packed. The bytes are
+# those :func:`encode` makes of the same message (checked when an encoder is built, and
+# tested).
+#
+# CDR layout the readers rely on (XCDR1, offsets counted from the body, i.e. after the 4-byte
+# encapsulation header): a primitive of n bytes sits at the next multiple of n; a string is a
+# uint32 length (its NUL included) then its bytes; a sequence is a uint32 count then its
+# elements; consecutive float64 of a message (pose then its covariance, …) follow each other
+# without padding. A payload offset o is 8-aligned in the body when o ≡ 4 (mod 8).
 
-_LITTLE = {True: "<", False: ">"}
+
+class _Structs:
+    """The precompiled readers of one byte order (``order``: "<" or ">")."""
+
+    def __init__(self, order: str) -> None:
+        self.order = order
+        #: Header stamp (sec, nanosec) and the frame_id's length, at payload offset 4.
+        self.header = struct.Struct(order + "iII")
+        self.u32 = struct.Struct(order + "I")
+        self.stamp = struct.Struct(order + "iI")
+        #: Odometry pose (7), its covariance (36, skipped), twist (6): 680 bytes with the
+        #: twist covariance after it.
+        self.odometry = struct.Struct(order + "7d288x6d")
+        #: Imu orientation (4), covariance (9, skipped), gyro (3), covariance, accelerometer
+        #: (3): 296 bytes with its covariance after it.
+        self.imu = struct.Struct(order + "4d72x3d72x3d")
+        self.doubles = {count: struct.Struct(f"{order}{count}d") for count in (6, 7)}
+        #: The JointState names last decoded: (payload bytes [12, end), names, end).
+        self.last_names: tuple[bytes, tuple[str, ...], int] = (b"", (), 0)
+
+    def doubles_of(self, count: int) -> struct.Struct:
+        """The unpacker of ``count`` float64 (kept for up to 64)."""
+        unpacker = self.doubles.get(count)
+        if unpacker is None:
+            unpacker = struct.Struct(f"{self.order}{count}d")
+            if count <= 64:
+                self.doubles[count] = unpacker
+        return unpacker
 
 
-def _body_start(name: str, data: bytes) -> str:
-    """The struct byte-order prefix of a CDR payload; refuses a foreign header."""
-    little_endian = _ENCAPSULATIONS.get(bytes(data[:2]))
-    if little_endian is None or len(data) < 4:
-        raise UndecodableMessageError(f"{name}: not a CDR payload (header {bytes(data[:4])!r})")
-    return _LITTLE[little_endian]
+#: Indexed by the second encapsulation byte: 0 big endian, 1 little endian.
+_STRUCTS = (_Structs(">"), _Structs("<"))
+_ODOMETRY_BYTES, _IMU_BYTES = 8 * (7 + 36 + 6 + 36), 8 * (4 + 9 + 3 + 9 + 3 + 9)
 
 
 def _aligned(offset: int, size: int) -> int:
@@ -230,52 +261,39 @@ def _aligned(offset: int, size: int) -> int:
     return 4 + (offset - 4 + size - 1) // size * size
 
 
-def _string(data: bytes, offset: int, order: str) -> tuple[str, int]:
-    """A CDR string at ``offset``: (text, offset after it)."""
-    offset = _aligned(offset, 4)
-    (length,) = struct.unpack_from(order + "I", data, offset)
-    start, end = offset + 4, offset + 4 + length
+def _text(data: bytes, start: int, length: int) -> tuple[str, int]:
+    """The CDR string of ``length`` bytes (NUL included) at payload offset ``start``: (text,
+    offset after it); ValueError when it is empty, runs past the payload or lacks its NUL."""
+    end = start + length
     if length < 1 or end > len(data) or data[end - 1] != 0:
-        raise ValueError(f"string of {length} bytes at offset {offset} is not NUL-terminated "
-                         "within the payload")
-    return bytes(data[start:end - 1]).decode(), end
+        raise ValueError(f"string of {length} bytes at offset {start - 4} is not "
+                         "NUL-terminated within the payload")
+    return str(data[start:end - 1], "utf-8"), end
 
 
-def _header_fields(data: bytes, order: str) -> tuple[int, str, int]:
+def _header_fields(data: bytes, s: _Structs) -> tuple[int, str, int]:
     """(stamp [ns], frame_id, offset after the header) of a message starting with a Header."""
-    sec, nanosec = struct.unpack_from(order + "iI", data, 4)
-    frame_id, offset = _string(data, 12, order)
+    sec, nanosec, length = s.header.unpack_from(data, 4)
+    frame_id, offset = _text(data, 16, length)
     return sec * 1_000_000_000 + nanosec, frame_id, offset
 
 
-def _doubles(data: bytes, offset: int, count: int, order: str) -> tuple[tuple[float, ...], int]:
-    """``count`` float64 at ``offset`` (aligned to 8 when there are any): (values, offset
-    after them)."""
-    if count == 0:
-        return (), offset
-    offset = _aligned(offset, 8)
-    end = offset + 8 * count
+def _check_end(data: bytes, end: int, what: str) -> None:
+    """Refuse a payload shorter than ``end`` bytes, which ``what`` needs."""
     if end > len(data):
-        raise ValueError(f"{count} doubles at offset {offset} run past {len(data)} bytes")
-    return struct.unpack_from(f"{order}{count}d", data, offset), end
+        raise ValueError(f"{what} run past {len(data)} bytes (to offset {end})")
 
 
-def _skip_doubles(data: bytes, offset: int, count: int) -> int:
-    """The offset after ``count`` float64 at ``offset`` (their bytes must be there)."""
-    offset = _aligned(offset, 8)
-    end = offset + 8 * count
-    if end > len(data):
-        raise ValueError(f"{count} doubles at offset {offset} run past {len(data)} bytes")
-    return end
-
-
-def _fields_decoder(name: str, read: Callable[[bytes, str], Any]) -> Callable[[bytes], Any]:
-    """``read`` with a payload's byte order, every failure as :class:`UndecodableMessageError`."""
+def _fields_decoder(name: str, read: Callable[[bytes, _Structs], Any]) -> Callable[[bytes], Any]:
+    """``read`` with the readers of a payload's byte order; a foreign header and every failure
+    as :class:`UndecodableMessageError`."""
 
     def decode(data: bytes) -> Any:
-        order = _body_start(name, data)
+        if len(data) < 4 or data[0] != 0 or data[1] > 1:
+            raise UndecodableMessageError(f"{name}: not a CDR payload (header "
+                                          f"{bytes(data[:4])!r})")
         try:
-            return read(data, order)
+            return read(data, _STRUCTS[data[1]])
         except (struct.error, UnicodeDecodeError, ValueError, IndexError) as error:
             raise UndecodableMessageError(f"{name}: {len(data)} bytes do not decode: "
                                           f"{error}") from error
@@ -283,52 +301,70 @@ def _fields_decoder(name: str, read: Callable[[bytes, str], Any]) -> Callable[[b
     return decode
 
 
-def _read_odometry(data: bytes, order: str) -> tuple[int, str, str, tuple[float, ...]]:
-    stamp_ns, frame_id, offset = _header_fields(data, order)
-    child_frame_id, offset = _string(data, offset, order)
-    pose, offset = _doubles(data, offset, 7, order)
-    offset = _skip_doubles(data, offset, 36)
-    twist, offset = _doubles(data, offset, 6, order)
-    _skip_doubles(data, offset, 36)
-    return stamp_ns, frame_id, child_frame_id, pose + twist
+# The readers align inline: (o + 3) & ~3 is o moved up to a multiple of 4 (the body starts at
+# payload offset 4, itself one), ((o + 3) & ~7) + 4 the next o' ≡ 4 (mod 8), i.e. 8-aligned in
+# the body (= _aligned(o, 8)).
+def _read_odometry(data: bytes, s: _Structs) -> tuple[int, str, str, tuple[float, ...]]:
+    stamp_ns, frame_id, offset = _header_fields(data, s)
+    offset = (offset + 3) & ~3
+    (length,) = s.u32.unpack_from(data, offset)
+    child_frame_id, offset = _text(data, offset + 4, length)
+    offset = ((offset + 3) & ~7) + 4
+    _check_end(data, offset + _ODOMETRY_BYTES, f"pose and twist at offset {offset}")
+    return stamp_ns, frame_id, child_frame_id, s.odometry.unpack_from(data, offset)
 
 
-def _read_imu(data: bytes, order: str) -> tuple[int, str, tuple[float, ...]]:
-    stamp_ns, frame_id, offset = _header_fields(data, order)
-    orientation, offset = _doubles(data, offset, 4, order)
-    offset = _skip_doubles(data, offset, 9)
-    gyro, offset = _doubles(data, offset, 3, order)
-    offset = _skip_doubles(data, offset, 9)
-    accel, offset = _doubles(data, offset, 3, order)
-    _skip_doubles(data, offset, 9)
-    return stamp_ns, frame_id, orientation + gyro + accel
+def _read_imu(data: bytes, s: _Structs) -> tuple[int, str, tuple[float, ...]]:
+    stamp_ns, frame_id, offset = _header_fields(data, s)
+    offset = ((offset + 3) & ~7) + 4
+    _check_end(data, offset + _IMU_BYTES, f"imu values at offset {offset}")
+    return stamp_ns, frame_id, s.imu.unpack_from(data, offset)
 
 
-def _read_stamped_doubles(count: int) -> Callable[[bytes, str], tuple[int, str, tuple]]:
-    def read(data: bytes, order: str) -> tuple[int, str, tuple[float, ...]]:
-        stamp_ns, frame_id, offset = _header_fields(data, order)
-        values, _ = _doubles(data, offset, count, order)
-        return stamp_ns, frame_id, values
+def _read_stamped_doubles(count: int) -> Callable[[bytes, _Structs], tuple]:
+    def read(data: bytes, s: _Structs) -> tuple[int, str, tuple[float, ...]]:
+        stamp_ns, frame_id, offset = _header_fields(data, s)
+        offset = ((offset + 3) & ~7) + 4
+        _check_end(data, offset + 8 * count, f"{count} doubles at offset {offset}")
+        return stamp_ns, frame_id, s.doubles[count].unpack_from(data, offset)
 
     return read
 
 
-def _read_joint_state(data: bytes, order: str) -> tuple[int, list[str], tuple[float, ...]]:
-    stamp_ns, _, offset = _header_fields(data, order)
-    offset = _aligned(offset, 4)
-    (count,) = struct.unpack_from(order + "I", data, offset)
-    offset += 4
-    names = []
-    for _ in range(count):
-        text, offset = _string(data, offset, order)
-        names.append(text)
-    sequences = []
-    for _ in range(3):  # position, velocity, effort
-        offset = _aligned(offset, 4)
-        (length,) = struct.unpack_from(order + "I", data, offset)
-        values, offset = _doubles(data, offset + 4, length, order)
-        sequences.append(values)
-    return stamp_ns, names, sequences[0]
+def _read_joint_state(data: bytes, s: _Structs) -> tuple[int, list[str], tuple[float, ...]]:
+    u32 = s.u32.unpack_from
+    # The bytes from the frame_id's length to the end of the names determine what they decode
+    # to (their offset is fixed): a sender's constant frame_id and names are decoded once and
+    # recognised by those bytes afterwards.
+    region, known_names, offset = s.last_names
+    if type(data) is bytes and region and data.startswith(region, 12):
+        sec, nanosec = s.stamp.unpack_from(data, 4)
+        stamp_ns, names = sec * 1_000_000_000 + nanosec, list(known_names)
+    else:
+        stamp_ns, _, offset = _header_fields(data, s)
+        offset = (offset + 3) & ~3
+        (count,) = u32(data, offset)
+        offset += 4
+        names = []
+        for _ in range(count):
+            offset = (offset + 3) & ~3
+            (length,) = u32(data, offset)
+            text, offset = _text(data, offset + 4, length)
+            names.append(text)
+        s.last_names = (bytes(data[12:offset]), tuple(names), offset)
+    positions: tuple[float, ...] = ()
+    for sequence in range(3):  # position, velocity, effort
+        offset = (offset + 3) & ~3
+        (length,) = u32(data, offset)
+        offset += 4
+        if length:
+            offset = ((offset + 3) & ~7) + 4
+            end = offset + 8 * length
+            _check_end(data, end, f"{length} doubles at offset {offset}")
+            if sequence == 0:
+                positions = s.doubles_of(length).unpack_from(data, offset)
+            offset = end
+    return stamp_ns, names, positions
 
 
 #: (stamp [ns], frame_id, child_frame_id, (position xyz, orientation xyzw, linear xyz,
@@ -346,44 +382,52 @@ pose_stamped_fields = _fields_decoder("geometry_msgs/msg/PoseStamped", _read_sta
 #: The time [ns] of a ``rosgraph_msgs/Clock`` payload.
 clock_fields = _fields_decoder(
     "rosgraph_msgs/msg/Clock",
-    lambda data, order: (lambda sec, nanosec: sec * 1_000_000_000 + nanosec)(
-        *struct.unpack_from(order + "iI", data, 4)))
+    lambda data, s: (lambda sec, nanosec: sec * 1_000_000_000 + nanosec)(
+        *s.stamp.unpack_from(data, 4)))
 #: (stamp [ns], names, positions) of a ``sensor_msgs/JointState`` (velocity and effort are
 #: checked to be there, not returned).
 joint_state_fields = _fields_decoder("sensor_msgs/msg/JointState", _read_joint_state)
 
 
-class _Image:
-    """A preallocated CDR image of one message: the stamp and float64 runs at fixed offsets."""
+def _values(values: ArrayLike) -> list[float]:
+    """``values`` as a list of Python floats (an array through one ``tolist()``)."""
+    return values.tolist() if isinstance(values, np.ndarray) else list(map(float, values))
 
-    def __init__(self, example: Any, runs: dict[str, tuple[int, int]]) -> None:
-        self.buffer = bytearray(encode(example))
-        self.runs = {key: (struct.Struct(f"<{count}d"), offset)
-                     for key, (offset, count) in runs.items()}
-        self.nonzero: set[str] = set()  # runs put_array has filled with values
 
-    def stamp(self, stamp_ns: int) -> None:
+def _run(values: ArrayLike | None, size: int) -> list[float]:
+    """``values`` (any shape of ``size`` elements; None: zeros) as ``size`` Python floats, the
+    float64 of each element."""
+    if values is None:
+        return [0.0] * size
+    return np.asarray(values, dtype=np.float64).reshape(size).tolist()
+
+
+class _Packer:
+    """The little-endian CDR of one message in one ``struct`` call: its encapsulation header,
+    the stamp, the constant bytes up to a run of ``count`` float64 at payload offset ``start``
+    (frame ids, names, alignment), the run, the constant bytes after it — taken from the
+    :func:`encode` of ``example`` (``rest`` False: the CDR stops after the run, the caller
+    appends what follows it)."""
+
+    def __init__(self, example: Any, start: int, count: int, rest: bool = True) -> None:
+        data = encode(example)
+        end = start + 8 * count
+        if end > len(data):
+            raise RuntimeError(f"{example.__msgtype__}: {count} doubles at offset {start} run "
+                               f"past its {len(data)} bytes")
+        self.head, self.middle = data[:4], data[12:start]
+        self.tail = data[end:] if rest else b""
+        self.count = count
+        self.struct = struct.Struct(f"<4siI{len(self.middle)}s{count}d{len(self.tail)}s")
+
+    def pack(self, stamp_ns: int, values: list[float]) -> bytes:
+        """The CDR at ``stamp_ns`` with ``values`` (``count`` floats) in the run."""
         sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-        struct.pack_into("<iI", self.buffer, 4, sec, nanosec)
+        return self.struct.pack(self.head, sec, nanosec, self.middle, *values, self.tail)
 
-    def put(self, key: str, values: Any) -> None:
-        packer, offset = self.runs[key]
-        packer.pack_into(self.buffer, offset, *values)
-
-    def put_array(self, key: str, values: ArrayLike | None) -> None:
-        """A float64 run from an array (None: zeros), copied as little-endian bytes."""
-        packer, offset = self.runs[key]
-        if values is None:
-            if key in self.nonzero:
-                self.buffer[offset:offset + packer.size] = bytes(packer.size)
-                self.nonzero.discard(key)
-        else:
-            self.nonzero.add(key)
-            self.buffer[offset:offset + packer.size] = np.asarray(
-                values, dtype="<f8").reshape(packer.size // 8).tobytes()
-
-    def check(self, made: bytes, reference: Any, what: str) -> None:
-        """Refuse an image whose bytes are not :func:`encode`'s of ``reference``."""
+    @staticmethod
+    def check(made: bytes, reference: Any, what: str) -> None:
+        """Refuse a packer whose bytes are not :func:`encode`'s of ``reference``."""
         if made != encode(reference):
             raise RuntimeError(f"{what}: the preallocated CDR differs from rosbags' encoding")
 
@@ -394,55 +438,81 @@ def _after_header(frame_id: str) -> int:
 
 
 class OdometryEncoder:
-    """``nav_msgs/Odometry`` CDR with fixed frame ids: :meth:`encode` writes the stamp, pose,
-    twist and (optionally) covariances into a preallocated image — the bytes :func:`encode`
-    makes of :func:`odometry` with the same arguments."""
+    """``nav_msgs/Odometry`` CDR with fixed frame ids: :meth:`encode` packs the stamp, pose,
+    twist and (optionally) covariances — the bytes :func:`encode` makes of :func:`odometry`
+    with the same arguments. The pose (with the stamp and the frame ids before it) and the
+    twist are packed with one struct each; a covariance is its array's float64 bytes (zero
+    bytes when not given)."""
 
     def __init__(self, frame_id: str, child_frame_id: str) -> None:
         offset = _aligned(_aligned(_after_header(frame_id), 4) + 4
                           + len(child_frame_id.encode()) + 1, 8)
         self.frame_id, self.child_frame_id = frame_id, child_frame_id
-        self.image = _Image(odometry(_TIME(0, 0), frame_id, child_frame_id, np.zeros(3),
-                                     np.zeros(4), np.zeros(3), np.zeros(3)),
-                            {"pose": (offset, 7), "pose_covariance": (offset + 56, 36),
-                             "twist": (offset + 344, 6), "twist_covariance": (offset + 392, 36)})
+        example = odometry(_TIME(0, 0), frame_id, child_frame_id, np.zeros(3), np.zeros(4),
+                           np.zeros(3), np.zeros(3))
+        self.pose = _Packer(example, offset, 7, rest=False)
+        self.twist = struct.Struct("<6d")
         values = np.arange(1.0, 87.0) / 7.0
-        self.image.check(self.encode(123_456_789_012, values[:3], values[3:7], values[7:10],
-                                     values[10:13], values[13:49], values[49:85]),
-                         odometry(_TIME(123, 456_789_012), frame_id, child_frame_id,
-                                  values[:3], values[3:7], values[7:10], values[10:13],
-                                  values[13:49], values[49:85]), "Odometry")
-        self.encode(0, np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
+        _Packer.check(self.encode(123_456_789_012, values[:3], values[3:7], values[7:10],
+                                  values[10:13], values[13:49], values[49:85]),
+                      odometry(_TIME(123, 456_789_012), frame_id, child_frame_id, values[:3],
+                               values[3:7], values[7:10], values[10:13], values[13:49],
+                               values[49:85]), "Odometry")
 
     def encode(self, stamp_ns: int, position: ArrayLike, quaternion: ArrayLike,
                linear: ArrayLike, angular: ArrayLike, pose_covariance: ArrayLike | None = None,
                twist_covariance: ArrayLike | None = None) -> bytes:
         """The CDR: position [m], orientation (x, y, z, w), linear [m/s], angular [rad/s];
         6×6 row-major covariances (default zero)."""
-        image = self.image
-        image.stamp(stamp_ns)
-        image.put("pose", (*_components(position), *_components(quaternion)))
-        image.put("twist", (*_components(linear), *_components(angular)))
-        image.put_array("pose_covariance", pose_covariance)
-        image.put_array("twist_covariance", twist_covariance)
-        return bytes(image.buffer)
+        pose = self.pose
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        return b"".join((
+            pose.struct.pack(pose.head, sec, nanosec, pose.middle,
+                             *_values(position), *_values(quaternion), pose.tail),
+            _COVARIANCE_ZEROS if pose_covariance is None else _covariance(pose_covariance),
+            self.twist.pack(*_values(linear), *_values(angular)),
+            _COVARIANCE_ZEROS if twist_covariance is None else _covariance(twist_covariance)))
+
+
+_COVARIANCE_ZEROS = bytes(8 * 36)
+
+
+def _covariance(values: ArrayLike) -> bytes:
+    """A 6×6 covariance (any shape of 36 elements) as its little-endian float64 bytes."""
+    data = np.asarray(values, dtype="<f8").tobytes()
+    if len(data) != len(_COVARIANCE_ZEROS):
+        raise ValueError(f"a covariance has 36 elements, not {len(data) // 8}")
+    return data
 
 
 class AccelStampedEncoder:
     """``geometry_msgs/AccelStamped`` CDR with a fixed frame id (see :class:`OdometryEncoder`)."""
 
     def __init__(self, frame_id: str) -> None:
-        self.image = _Image(accel_stamped(_TIME(0, 0), frame_id, (0, 0, 0), (0, 0, 0)),
-                            {"accel": (_aligned(_after_header(frame_id), 8), 6)})
-        self.image.check(self.encode(7_000_000_001, (1.5, -2.25, 3e-9), (4.0, 5.5, -6.0)),
-                         accel_stamped(_TIME(7, 1), frame_id, (1.5, -2.25, 3e-9),
-                                       (4.0, 5.5, -6.0)), "AccelStamped")
+        self.packer = _Packer(accel_stamped(_TIME(0, 0), frame_id, (0, 0, 0), (0, 0, 0)),
+                              _aligned(_after_header(frame_id), 8), 6)
+        self.packer.check(self.encode(7_000_000_001, (1.5, -2.25, 3e-9), (4.0, 5.5, -6.0)),
+                          accel_stamped(_TIME(7, 1), frame_id, (1.5, -2.25, 3e-9),
+                                        (4.0, 5.5, -6.0)), "AccelStamped")
 
     def encode(self, stamp_ns: int, linear: ArrayLike, angular: ArrayLike) -> bytes:
         """The CDR: linear [m/s²] and angular [rad/s²] acceleration."""
-        self.image.stamp(stamp_ns)
-        self.image.put("accel", (*_components(linear), *_components(angular)))
-        return bytes(self.image.buffer)
+        return self.packer.pack(stamp_ns, _values(linear) + _values(angular))
+
+
+class PoseStampedEncoder:
+    """``geometry_msgs/PoseStamped`` CDR with a fixed frame id (see :class:`OdometryEncoder`)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.packer = _Packer(pose_stamped(_TIME(0, 0), frame_id, (0, 0, 0), (0, 0, 0, 1)),
+                              _aligned(_after_header(frame_id), 8), 7)
+        self.packer.check(self.encode(9_000_000_011, (1.5, -2.25, 3e-9), (0.1, -0.2, 0.3, 0.9)),
+                          pose_stamped(_TIME(9, 11), frame_id, (1.5, -2.25, 3e-9),
+                                       (0.1, -0.2, 0.3, 0.9)), "PoseStamped")
+
+    def encode(self, stamp_ns: int, position: ArrayLike, quaternion: ArrayLike) -> bytes:
+        """The CDR: position [m], orientation (x, y, z, w)."""
+        return self.packer.pack(stamp_ns, _values(position) + _values(quaternion))
 
 
 class JointStateEncoder:
@@ -456,14 +526,11 @@ class JointStateEncoder:
         offset = _aligned(_aligned(offset, 4) + 4, 8)
         self.names = list(names)
         zeros = np.zeros(len(names))
-        self.image = _Image(joint_state(_TIME(0, 0), self.names, zeros),
-                            {"position": (offset, len(names))})
+        self.packer = _Packer(joint_state(_TIME(0, 0), self.names, zeros), offset, len(names))
         probe = np.arange(1.0, len(names) + 1.0) / 3.0
-        self.image.check(self.encode(2_000_000_003, probe),
-                         joint_state(_TIME(2, 3), self.names, probe), "JointState")
+        self.packer.check(self.encode(2_000_000_003, probe),
+                          joint_state(_TIME(2, 3), self.names, probe), "JointState")
 
     def encode(self, stamp_ns: int, positions: ArrayLike) -> bytes:
         """The CDR: one position per joint, in the names' order."""
-        self.image.stamp(stamp_ns)
-        self.image.put("position", _components(positions))
-        return bytes(self.image.buffer)
+        return self.packer.pack(stamp_ns, _values(positions))
