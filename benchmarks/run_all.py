@@ -77,12 +77,16 @@ def graph_rtf(composed: bool, executor_kind: str, seconds: float,
 
 
 def realtime_flight_stack(seconds: float, load: bool = False,
-                          scenario_name: str = "paper_fawg_hover", record: bool = True) -> dict:
+                          scenario_name: str = "paper_fawg_hover", record: bool = True,
+                          load_off_chain_core: bool = True) -> dict:
     """A real-time run of ``scenario_name``, one process per node (EventsExecutor), measured
     by ``src/stvtol_bringup/benchmarks/latency_probe.py`` from DDS publish times: capture →
     command latency with its clock checks, the flight stack's CPU per tick; the plant's
     failsafe trips and overruns and the ticks without a command from the bag. ``load``: a
-    second graph (the same scenario in lockstep, its own domain) runs meanwhile."""
+    second graph (the same scenario in lockstep, its own domain) runs meanwhile, on the world's
+    cores only when ``load_off_chain_core`` (the capture chain's core kept free of other work,
+    as a vehicle keeps its flight stack's; ``stvtol_bringup.scheduling.realtime_cpus``), else
+    wherever the scheduler puts it."""
     import json
     import os
     import threading
@@ -92,6 +96,7 @@ def realtime_flight_stack(seconds: float, load: bool = False,
     from latency_probe import analyse
 
     from stvtol_bringup.scenario import load_scenario, plan_run
+    from stvtol_bringup.scheduling import realtime_cpus
     from stvtol_bringup.sim_cli import execute
     from stvtol_common.domain import reserve_domain_id
 
@@ -122,9 +127,15 @@ def realtime_flight_stack(seconds: float, load: bool = False,
                                  output=load_dir / "bag")
             load_plan.parameters["recorder"]["output"] = str(load_plan.output)
             stop_load = threading.Event()
-            loader = threading.Thread(target=lambda: load_outcome.append(execute(
-                load_plan, load_dir, executor_kind="events", show_progress=False,
-                stop=stop_load)), daemon=True)
+            world_cpus = realtime_cpus("plant") if load_off_chain_core else None
+
+            def run_load() -> None:
+                if world_cpus:  # this thread's affinity, inherited by the processes it starts
+                    os.sched_setaffinity(0, world_cpus)
+                load_outcome.append(execute(load_plan, load_dir, executor_kind="events",
+                                            show_progress=False, stop=stop_load))
+
+            loader = threading.Thread(target=run_load, daemon=True)
             loader.start()
             time.sleep(10.0)  # the load graph's nodes have started and it is ticking
         outcome = execute(plan, run_dir, composed=False, executor_kind="events",
@@ -193,11 +204,6 @@ def print_realtime(figures: dict) -> None:
           f"{lat['p50']:.2f} ms, p99 {lat['p99']:.2f} ms, max {lat['max']:.2f} ms over "
           f"{figures['measured']} of {figures['captures']} captures ({figures['ambiguous']} "
           f"ambiguous, {figures['unmatched']} unmatched)")
-    print("   of which p50/p99 [ms]: bridge " + ", observer (with its wait for the tick) ".join(
-        f"{figures[k]['p50']:.2f}/{figures[k]['p99']:.2f}" for k in ("bridge_ms",
-                                                                    "observer_ms"))
-          + f", controller {figures['controller_ms']['p50']:.2f}/"
-            f"{figures['controller_ms']['p99']:.2f}")
     print(f"   clock checks: {figures['order_violations']} samples not published ≤ received ≤ "
           f"handled, {figures['causal_violations']} of {figures['causal_checked']} causal pairs "
           f"out of order; plant steps late vs its grid p99 "
@@ -286,8 +292,13 @@ def main() -> int:
         print(f"10. real-time acceptance (issue 19): paper_fawg_hover, {acceptance_s:g} s in real "
               "time, one process per node, a second paper_fawg_hover graph in lockstep loading "
               "the machine; wanted: 0 failsafe trips, 0 ticks without a command, p99 < 2 ms")
-        print_realtime(realtime_flight_stack(acceptance_s, load=True,
-                                             record=not args.no_recorder))
+        for off_chain_core, where in ((True, "on the world's cores, the capture chain's core "
+                                       "kept free of other work"),
+                                      (False, "wherever the scheduler puts it")):
+            print(f"   the load graph {where}:")
+            print_realtime(realtime_flight_stack(acceptance_s, load=True,
+                                                 record=not args.no_recorder,
+                                                 load_off_chain_core=off_chain_core))
     return 0
 
 

@@ -24,9 +24,10 @@ command computed from it: the observer's state of tick k carries the newest meas
 (``/stvtol/observer/state`` pose.position.x = that odometry's x, docs/design.md §3), so the
 first state whose x equals the x of capture c's odometry (exactly, and only where that x is
 unique) names the tick k whose command first reflects capture c; the latency is
-source(command k) − source(pose c), split into bridge, observer (with its wait for the tick's
-IMU trigger) and controller. A command is late when it is published after the plant's next
-step has begun (its ``/clock``): the plant then steps on the command before it.
+source(command k) − source(pose c). (It is not split by stage from these times: the flight
+stack writes the command to DDS before the odometry and state it was computed from,
+:mod:`stvtol_bringup.flight_stack`.) A command is late when it is published after the plant's
+next step has begun (its ``/clock``): the plant then steps on the command before it.
 
     latency_probe.py --run-dir RUN_DIR --out probe.json   (ROS_DOMAIN_ID set)
 """
@@ -205,12 +206,12 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
                      for _, _, _, m in rows["/stvtol/observer/state"])
     # Check 2: causality across processes. The emulator publishes capture c on the ground
     # truth of tick c + ℓ, which the plant publishes after /clock of that tick; the bridge's
-    # odometry follows its pose; the command of tick k follows the observer's state of tick k.
+    # odometry follows its pose; the command of tick k follows /clock of tick k (its IMU
+    # sample triggered the observer's tick); the command and the observer's state of tick k
+    # follow the pose whose x that state carries (below).
     causal = [(clock.get(c + latency_ticks * period_ns), p) for c, p in pose.items()]
     causal += [(pose.get(c), o) for c, o in odom.items()]
-    causal += [(state_source.get(k), s) for k, s in command.items()]
-    compared = [(a, b) for a, b in causal if a is not None]
-    causal_violations = sum(a > b for a, b in compared)
+    causal += [(clock.get(k), s) for k, s in command.items()]
     # Check 3: the plant's real-time steps: /clock source times against t_k on one grid.
     ticks = np.array(sorted(clock))
     offsets = np.array([clock[t] - t for t in ticks], dtype=np.int64)
@@ -222,7 +223,7 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
     first_state = {}
     for k, x in state_x:
         first_state.setdefault(x, k)
-    latency, bridge, observer, controller = [], [], [], []
+    latency = []
     ambiguous = unmatched = 0
     for c, p in sorted(pose.items()):
         if c not in odom:
@@ -237,9 +238,9 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
             unmatched += 1
             continue
         latency.append(command[k] - p)
-        bridge.append(odom[c] - p)
-        observer.append(state_source[k] - odom[c])
-        controller.append(command[k] - state_source[k])
+        causal += [(p, state_source[k]), (p, command[k])]
+    compared = [(a, b) for a, b in causal if a is not None]
+    causal_violations = sum(a > b for a, b in compared)
 
     def percentiles(values: list[int]) -> dict[str, float]:
         if not values:
@@ -271,8 +272,6 @@ def analyse(record: dict[str, Any], latency_ticks: int, period_ns: int = 5_000_0
     return {
         "captures": len(pose), "measured": len(latency), "ambiguous": ambiguous,
         "unmatched": unmatched, "latency_ms": percentiles(latency),
-        "bridge_ms": percentiles(bridge), "observer_ms": percentiles(observer),
-        "controller_ms": percentiles(controller),
         "order_violations": order_violations, "causal_checked": len(compared),
         "causal_violations": causal_violations,
         "plant_step_late_ms": {"p99": float(np.percentile(jitter_ms, 99)) if jitter_ms.size

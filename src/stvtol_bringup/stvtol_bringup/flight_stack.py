@@ -4,7 +4,8 @@ The nodes a vehicle's companion computer runs, in the process set it would run t
 process, one executor, the topics between them (odometry, the observer's state and disturbance,
 the actuator command) handed over inside the process (:mod:`stvtol_common.intra_process`) and
 still published over DDS for the plant, the recorder and any other reader. Only the pose, the
-IMU, the setpoint (and ``/clock`` for a node on sim time) arrive over DDS, each once. The graph
+IMU, the setpoint (and ``/clock`` for a node on sim time) arrive over DDS, each once; the
+actuator command is written to DDS first, the members' other topics after it. The graph
 runner always runs the flight stack this way; each node also runs alone (``ros2 run
 stvtol_control observer`` …).
 
@@ -23,9 +24,14 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from stvtol_bringup.graph import FLIGHT_STACK, NODES
+from stvtol_bringup.graph import COMMAND, FLIGHT_STACK, NODES
 from stvtol_common.entry import run_node
 from stvtol_common.intra_process import IntraProcess
+
+#: The flight stack's output the rest of the graph waits for within a tick (the plant steps on
+#: it): written to DDS the moment the controller publishes it. The members' other topics are
+#: written once the tick's hand-over is complete (:mod:`stvtol_common.intra_process`).
+PROMPT_TOPICS = frozenset({COMMAND})
 
 
 def node_class(name: str) -> type:
@@ -44,7 +50,7 @@ def build(members: Sequence[str], node_arguments: dict[str, dict[str, Any]] | No
     if unknown:
         raise ValueError(f"not flight-stack nodes: {unknown} (expected some of "
                          f"{list(FLIGHT_STACK)})")
-    intra = IntraProcess()
+    intra = IntraProcess(prompt_topics=PROMPT_TOPICS)
     nodes: list[Any] = []
     try:
         for name in [n for n in FLIGHT_STACK if n in members]:

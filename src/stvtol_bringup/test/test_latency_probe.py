@@ -32,10 +32,11 @@ def _row(source: int, data: bytes, received: int | None = None) -> list:
     return [source, received, received + 10_000, base64.b64encode(data).decode()]
 
 
-def _record(ticks: int = 40, late_state_of: int | None = None) -> dict:
+def _record(ticks: int = 40, late_command_of: int | None = None) -> dict:
     """Tick k starts at wall 1e12 + k·5 ms; the capture of tick k − 1 is published 0.3 ms into
-    tick k, its odometry 0.4 ms later; the observer's state of tick k 0.5 ms after that carries
-    the capture's x (from tick 1 on), the command 0.1 ms later: capture → command 1.0 ms."""
+    tick k; the command of tick k 1.0 ms later (capture → command 1.0 ms), then — in the
+    flight stack's write order, the command first — the observer's state of tick k, which
+    carries the capture's x (from tick 1 on), and the capture's odometry."""
     rng = np.random.default_rng(1)
     start = 10**12
     topics = {name: [] for name in ("/clock", "/mocap/stvtol/pose", "/stvtol/odom",
@@ -51,16 +52,17 @@ def _record(ticks: int = 40, late_state_of: int | None = None) -> dict:
             capture = nanoseconds_to_stamp(used * PERIOD)
             topics["/mocap/stvtol/pose"].append(_row(wall + 300_000, wire.encode(
                 wire.pose_stamped(capture, "world", (0.0, xs[used], 1.0), quaternion))))
-            topics["/stvtol/odom"].append(_row(wall + 700_000, wire.encode(wire.odometry(
+            topics["/stvtol/odom"].append(_row(wall + 1_400_000, wire.encode(wire.odometry(
                 capture, MAP_NED, BASE_LINK_FRD, (xs[used], 0.0, -1.0), quaternion,
                 np.zeros(3), np.zeros(3)))))
-        state_at = wall + 1_200_000
-        if k == late_state_of:
-            state_at = wall + 6 * MS  # after the next step's /clock
+        command_at = wall + 1_300_000
+        if k == late_command_of:
+            command_at = wall + 6 * MS  # after the next step's /clock
         x = xs[used] if k >= 1 else 0.5
-        topics["/stvtol/observer/state"].append(_row(state_at, wire.encode(wire.odometry(
-            stamp, MAP_NED, MAP_NED, (x, 0.0, -1.0), quaternion, np.zeros(3), np.zeros(3)))))
-        topics["/stvtol/actuators/command"].append(_row(state_at + 100_000, wire.encode(
+        topics["/stvtol/observer/state"].append(_row(command_at + 50_000, wire.encode(
+            wire.odometry(stamp, MAP_NED, MAP_NED, (x, 0.0, -1.0), quaternion, np.zeros(3),
+                          np.zeros(3)))))
+        topics["/stvtol/actuators/command"].append(_row(command_at, wire.encode(
             wire.joint_state(stamp, ["left_servo", "right_servo", "left_motor", "right_motor"],
                              [0.0, 0.0, 0.5, 0.5]))))
     cpu = [{"clock_ns": None, "cpu_ns": {}},
@@ -72,16 +74,15 @@ def _record(ticks: int = 40, late_state_of: int | None = None) -> dict:
     return {"topics": topics, "cpu": cpu, "pids": {}, "probe_cpu_s": 0.0}
 
 
-def test_capture_to_command_is_matched_through_the_observers_x_and_split_by_stage():
+def test_capture_to_command_is_matched_through_the_observers_x():
     figures = _probe().analyse(_record(), latency_ticks=1)
     assert figures["captures"] == 39 and figures["measured"] == 39
     assert figures["ambiguous"] == figures["unmatched"] == 0
-    for name, expected in (("latency_ms", 1.0), ("bridge_ms", 0.4), ("observer_ms", 0.5),
-                           ("controller_ms", 0.1)):
-        assert math.isclose(figures[name]["p50"], expected, abs_tol=1e-9), name
-        assert math.isclose(figures[name]["max"], expected, abs_tol=1e-9), name
+    assert math.isclose(figures["latency_ms"]["p50"], 1.0, abs_tol=1e-9)
+    assert math.isclose(figures["latency_ms"]["max"], 1.0, abs_tol=1e-9)
     assert figures["order_violations"] == figures["causal_violations"] == 0
-    assert figures["causal_checked"] == 3 * 39 + 1  # clock→pose, pose→odom, state→command
+    # clock→pose, pose→odom, pose→state and pose→command per capture; clock→command per tick
+    assert figures["causal_checked"] == 4 * 39 + 40
     assert figures["late_commands"] == 0 and figures["missed_ticks"] == 0
     assert figures["cpu_us_per_tick"] == {"bridge": 200.0, "observer": 300.0,
                                           "controller": 400.0}
@@ -89,10 +90,10 @@ def test_capture_to_command_is_matched_through_the_observers_x_and_split_by_stag
 
 def test_the_checks_catch_samples_out_of_order_and_a_command_after_the_next_step():
     probe = _probe()
-    record = _record(late_state_of=7)
+    record = _record(late_command_of=7)
     figures = probe.analyse(record, latency_ticks=1)
     assert figures["late_commands"] == 1
-    assert math.isclose(figures["latency_ms"]["max"], 6.1 - 0.3, abs_tol=1e-9)
+    assert math.isclose(figures["latency_ms"]["max"], 6.0 - 0.3, abs_tol=1e-9)
     # A pose "published" before the /clock of the tick that releases it, and a sample
     # received before it was published: both counted, not averaged away.
     record["topics"]["/mocap/stvtol/pose"][3][0] -= 2 * PERIOD

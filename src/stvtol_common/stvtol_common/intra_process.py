@@ -18,6 +18,15 @@ Hand-over runs to completion: a sample published inside a callback (of a subscri
 timer) is delivered after that callback has returned, from a FIFO queue — no callback of a node
 ever runs inside another callback of the same process, as with an executor.
 
+**Prompt topics first.** Inside a callback, only the DDS writes of :attr:`IntraProcess.
+prompt_topics` — the process's outputs the rest of the graph waits for within the tick (the
+flight stack's actuator command) — go out at once; the other topics' writes (the flight
+stack's odometry, observer state, disturbance, reference, statuses: read outside only by
+observers of the run — the recorder, a probe, a live view) are issued, in publication order,
+once the hand-over has run to completion. Every sample is still written, and each topic's
+samples in order; only the order *across* topics on the wire changes (each ≈ 30–40 µs of DDS
+write kept off the path from the mocap pose to the command, docs/performance.md).
+
 Subscriptions are made by :meth:`connect`, once every node of the process exists (a topic is
 local when any of them publishes it, whatever the order they were built in). The group is not
 thread-safe: its nodes are spun by one single-threaded executor (rclpy's SingleThreadedExecutor
@@ -67,8 +76,12 @@ class IntraProcess:
     local: dict[str, list[Callback]] = field(default_factory=dict)
     #: DDS subscriptions made by :meth:`connect`: (topic, node name) of each.
     dds: list[tuple[str, str]] = field(default_factory=list)
+    #: Topics whose DDS writes go out as soon as they are published, even inside a callback;
+    #: the others' wait until the hand-over is complete (see the module docstring).
+    prompt_topics: frozenset[str] = frozenset()
     _pending: list[_Pending] = field(default_factory=list)
     _queue: deque = field(default_factory=deque)
+    _writes: deque = field(default_factory=deque)
     _depth: int = 0
     connected: bool = False
 
@@ -117,6 +130,14 @@ class IntraProcess:
         """True when a node of the process subscribes to ``topic`` (hand its samples over)."""
         return topic in self.local
 
+    def write(self, topic: str, write: Callable[[], Any]) -> None:
+        """Issue the DDS write ``write`` of a sample on ``topic``: now when outside any callback
+        or ``topic`` is prompt, else once the running hand-over is complete."""
+        if self._depth == 0 or topic in self.prompt_topics:
+            write()
+        else:
+            self._writes.append(write)
+
     def publish(self, topic: str, data: bytes) -> None:
         """Hand a published sample's CDR to the process's subscribers of ``topic``: now when
         published outside any callback, else once the running callback has returned."""
@@ -137,8 +158,11 @@ class IntraProcess:
                 return callback(*args)
             finally:
                 self._depth -= 1
-                if self._depth == 0 and self._queue:
-                    self._drain()
+                if self._depth == 0:
+                    if self._queue:
+                        self._drain()
+                    while self._writes:
+                        self._writes.popleft()()
 
         entered.__wrapped__ = callback  # rclpy inspects the signature (message / + info)
         return entered

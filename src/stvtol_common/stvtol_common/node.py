@@ -145,7 +145,8 @@ class StvtolNode(Node):
         """Let ``publisher.publish`` take rosbags message objects too (:mod:`stvtol_common.
         wire` builders): their CDR goes out as a serialized message. rclpy messages and bytes
         are published as before. With an intra-process group, the sample's CDR is also handed
-        to the process's own subscribers of the topic."""
+        to the process's own subscribers of the topic, and its DDS write goes out when the
+        group says (:meth:`IntraProcess.write`: inside a callback, prompt topics at once)."""
         publish = publisher.publish
         intra = self.intra_process
         if intra is None:
@@ -157,7 +158,7 @@ class StvtolNode(Node):
 
             def publish_any(message: Any) -> None:
                 data = encode(message) if is_wire_message(message) else message
-                publish(data)
+                intra.write(topic, lambda: publish(data))
                 if intra.wants(topic):
                     intra.publish(topic, data if isinstance(data, bytes)
                                   else serialize_message(data))

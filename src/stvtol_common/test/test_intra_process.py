@@ -169,3 +169,65 @@ def test_an_undecodable_local_sample_is_dropped_and_counted(group):
     intra.connect()
     raw.publish(b"\x00\x01\x00\x00garbage")
     assert fields == [] and listener.undecodable_messages == {"/odom": 1}
+
+
+def test_inside_a_callback_only_prompt_topics_are_written_at_once():
+    intra = IntraProcess(prompt_topics=frozenset({"/command"}))
+    order = []
+
+    def callback() -> None:
+        intra.write("/state", lambda: order.append("write /state"))
+        intra.write("/command", lambda: order.append("write /command"))
+        intra.write("/reference", lambda: order.append("write /reference"))
+        order.append("callback returns")
+
+    intra.entry(callback)()
+    # The prompt topic at once; the others after the callback, in publication order.
+    assert order == ["write /command", "callback returns", "write /state", "write /reference"]
+    intra.write("/state", lambda: order.append("outside a callback"))
+    assert order[-1] == "outside a callback"  # no callback running: written at once
+
+
+@pytest.mark.ros
+def test_the_prompt_topic_leaves_first_and_every_sample_still_goes_out(ros_context):
+    intra = IntraProcess(prompt_topics=frozenset({"/command"}))
+    observer = StvtolNode("observer_like", context=ros_context, intra_process=intra)
+    controller = StvtolNode("controller_like", context=ros_context, intra_process=intra)
+    outside = StvtolNode("outside", context=ros_context)
+    state = observer.create_publisher(String, "/state", lockstep_qos())
+    command = controller.create_publisher(String, "/command", lockstep_qos())
+    controller.create_subscription(
+        String, "/state", lambda m: command.publish(String(data=f"command of {m.data}")),
+        lockstep_qos())
+    intra.connect()
+    ticks = iter(range(3))
+
+    def on_tick() -> None:  # the observer's tick: its state, handed to the controller
+        tick = next(ticks, None)
+        if tick is not None:
+            state.publish(String(data=f"tick {tick}"))
+
+    received = []
+    for topic in ("/state", "/command"):
+        outside.create_dds_subscription(
+            String, topic, lambda m, info, t=topic: received.append(
+                (info["source_timestamp"], t, m.data)), lockstep_qos())
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (observer, controller, outside):
+        executor.add_node(node)
+    deadline = time.monotonic() + 10.0
+    while (state.get_subscription_count() < 1 or command.get_subscription_count() < 1) \
+            and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
+    observer.create_timer(0.02, on_tick)
+    _spin_until(executor, lambda: len(received) >= 6, 10.0)
+    executor.shutdown()
+    for node in (observer, controller, outside):
+        node.destroy_node()
+    by_source = [topic for _, topic, _ in sorted(received)]
+    # Each tick: the command (prompt) was written before the state it was computed from.
+    assert by_source == ["/command", "/state"] * 3
+    assert [data for _, topic, data in sorted(received) if topic == "/command"] == \
+        [f"command of tick {k}" for k in range(3)]
