@@ -21,7 +21,12 @@ shape.
 
 from __future__ import annotations
 
+import math
+import weakref
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from operator import is_
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,7 +53,7 @@ from stvtol_control.model import ChannelModel, full_state
 from stvtol_control.pid import PIDCascade, PidGains
 from stvtol_control.position_loop import HorizontalPositionLoop, PositionLoopGains
 from stvtol_control.reference import SecondOrderPrefilter
-from stvtol_control.rows import as_column, as_rows, own_state
+from stvtol_control.rows import own_state
 
 Array = NDArray[np.float64]
 
@@ -319,6 +324,29 @@ class FlightController:
             pid._last_direction.reshape(-1, 2))
         return law_prefix, law_states, finish_prefix, finish_states
 
+    def _argument_sources(self) -> tuple:
+        """Every object :meth:`kernel_arguments` builds its tuples from (law, batch shape, the
+        parts, their state arrays): the prepared calls are valid while each is the same object."""
+        pid, loop = self.pid, self.lateral_position.loop
+        position_filter, pitch_filter, yaw_filter = (self.position_filter, self.pitch_filter,
+                                                     self.yaw_filter)
+        actuators = self.actuators
+        return (self.law, self.batch_shape, self.model, self.esmc, self.config, position_filter,
+                position_filter.state, pitch_filter, pitch_filter.state, self.position_loop,
+                self.position_loop.integral, pid, pid.integral, pid._last_saturated,
+                pid._last_direction, self.previous_input, actuators, actuators.state,
+                self.shaping, yaw_filter, yaw_filter.state, self.lateral, self.lateral.integral,
+                self.lateral_position, loop, loop.integral)
+
+    def _prepared(self) -> _PreparedCalls:
+        """This controller's prepared kernel calls, rebuilt when any of
+        :meth:`_argument_sources` was replaced (reset, law switch, an assignment from outside)."""
+        prepared = _PREPARED.get(self)
+        if prepared is None or not all(map(is_, self._argument_sources(), prepared.sources)):
+            prepared = _PreparedCalls(self)
+            _PREPARED[self] = prepared
+        return prepared
+
     def step(self, inputs: ControllerInputs, integrate: bool = True,
              pitch_command: ArrayLike | None = None) -> ControllerOutput:
         """One tick; ``integrate=False`` freezes the integrators (stale inputs);
@@ -326,51 +354,139 @@ class FlightController:
         outer loop's θ_d (loop breaking, :mod:`stvtol_control.envelope_loop`). The arithmetic
         is :func:`stvtol_control.kernels.controller.controller_law_rows` and
         :func:`~stvtol_control.kernels.controller.controller_finish_rows`; between them the
-        ESMC's B and the attitude are checked (errors raised here)."""
+        ESMC's B and the attitude are checked (errors raised here). The saturated (δ, σ_T)
+        is written into :attr:`previous_input` in place."""
         shape = self.batch_shape
         esmc = self.law == "esmc"
-        if esmc and (inputs.estimate is None or inputs.disturbance is None):
+        estimate, disturbance = inputs.estimate, inputs.disturbance
+        if esmc and (estimate is None or disturbance is None):
             raise ValueError("ESMC needs the observer estimate and disturbance")
-        if not esmc and self.config.pid_vertical_rate == "observer" and inputs.estimate is None:
+        if not esmc and self.config.pid_vertical_rate == "observer" and estimate is None:
             raise ValueError("the PID's altitude derivative needs the observer estimate "
                              "(pid_vertical_rate: observer)")
         flag = int(integrate)
-        law_prefix, law_states, finish_prefix, finish_states = self.kernel_arguments()
-        u_lon = np.empty(shape + (2,))
-        sliding = np.empty(shape + (2,))
-        reference = np.empty(shape + (6,))
-        check = np.empty(shape + (2,))
-        theta_d = as_column(0.0 if pitch_command is None else pitch_command, shape)
-        controller_law_rows(
-            *law_prefix, flag, as_rows(inputs.setpoint, shape, 2),
-            as_rows(inputs.position, shape, 2), as_rows(inputs.velocity, shape, 2),
-            as_column(inputs.pitch, shape), as_column(inputs.pitch_rate, shape),
-            as_rows(inputs.estimate if inputs.estimate is not None else 0.0, shape, 4),
-            as_rows(inputs.disturbance if esmc else 0.0, shape, 2), *law_states,
-            int(pitch_command is not None), theta_d.reshape(-1), u_lon.reshape(-1, 2),
-            sliding.reshape(-1, 2), reference.reshape(-1, 6), check.reshape(-1, 2))
+        run = self._prepared()
+        rows = run.rows
+        theta_d = np.empty(rows)  # without a pitch command every entry is the kernel's θ_d
+        if pitch_command is not None:
+            theta_d.reshape(shape)[...] = pitch_command
+        run.setpoint[...] = inputs.setpoint
+        run.position[...] = inputs.position
+        run.velocity[...] = inputs.velocity
+        run.pitch[...] = inputs.pitch
+        run.pitch_rate[...] = inputs.pitch_rate
+        run.fill(ESTIMATE, estimate)
+        run.fill(DISTURBANCE, disturbance if esmc else None)
+        u_lon = np.empty((rows, 2))
+        sliding = np.empty((rows, 2))
+        reference = np.empty((rows, 6))
+        check = run.check
+        arguments = (*run.law_head, flag, *run.law_middle, int(pitch_command is not None),
+                     theta_d, u_lon, sliding, reference, check)
+        if run.law is None:
+            run.law = _compiled(controller_law_rows, arguments)
+        else:
+            run.law(*arguments)
         if esmc:
             self.esmc.check(check)
         has_lateral = inputs.quaternion is not None and inputs.body_rates is not None
         has_position = has_lateral and inputs.lateral_position is not None
-        quaternion = as_rows(inputs.quaternion if has_lateral else 1.0, shape, 4)
+        run.fill(QUATERNION, inputs.quaternion if has_lateral else None)
         if has_lateral:
-            check_quaternions(quaternion)
-        command = np.empty(shape + (4,))
-        longitudinal = np.empty(shape + (2,))
-        flags = np.empty(shape + (4,))
-        lateral_reference = np.zeros(shape + (3,))
-        controller_finish_rows(
-            *finish_prefix, flag, int(has_lateral), int(has_position),
-            quaternion, as_rows(inputs.body_rates if has_lateral else 0.0, shape, 3),
-            as_rows(inputs.lateral_position if has_position else 0.0, shape, 2),
-            as_column(inputs.lateral_setpoint if inputs.lateral_setpoint is not None else 0.0,
-                      shape), *finish_states, u_lon.reshape(-1, 2),
-            self.actuators.state.reshape(-1, 2), command.reshape(-1, 4),
-            longitudinal.reshape(-1, 2), flags.reshape(-1, 4), lateral_reference.reshape(-1, 3))
-        self.previous_input = longitudinal
+            check_quaternions(run.quaternion)
+        run.fill(BODY_RATES, inputs.body_rates if has_lateral else None)
+        run.fill(LATERAL_POSITION, inputs.lateral_position if has_position else None)
+        run.fill(LATERAL_SETPOINT, inputs.lateral_setpoint)
+        command = np.empty((rows, 4))
+        lateral_reference = np.zeros((rows, 3)) if has_lateral else run.no_lateral_reference
+        arguments = (*run.finish_head, flag, int(has_lateral), int(has_position),
+                     *run.finish_middle, u_lon, run.actuators, command, run.previous_input,
+                     run.flags, lateral_reference)
+        if run.finish is None:
+            run.finish = _compiled(controller_finish_rows, arguments)
+        else:
+            run.finish(*arguments)
+        command = command.reshape(shape + (4,))
         self.last_command = command
-        cut = flags != 0.0
-        return ControllerOutput(command.copy(), reference, sliding, cut[..., :2], u_lon,
-                                lateral_reference if has_lateral else None,
+        cut = (run.flags != 0.0).reshape(shape + (4,))
+        return ControllerOutput(command.copy(), reference.reshape(shape + (6,)),
+                                sliding.reshape(shape + (2,)), cut[..., :2],
+                                u_lon.reshape(shape + (2,)),
+                                lateral_reference.reshape(shape + (3,)) if has_lateral else None,
                                 cut[..., 2:], theta_d.reshape(shape))
+
+
+#: The optional inputs' buffers (:class:`_PreparedCalls`) and the value each holds when the
+#: input is not given (what the kernels received as that input's default).
+ESTIMATE, DISTURBANCE, QUATERNION, BODY_RATES, LATERAL_POSITION, LATERAL_SETPOINT = range(6)
+_DEFAULTS = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+
+
+def _compiled(dispatcher: Any, arguments: tuple) -> Callable[..., None]:
+    """Call the kernel ``dispatcher`` with ``arguments`` (which compiles or loads its
+    specialisation for their types) and return that specialisation's entry point, which later
+    calls with arguments of the same types reach without the dispatcher typing each one (the
+    parameter namedtuples are typed in Python, per call); the dispatcher itself when it has
+    no specialisation of exactly these types."""
+    dispatcher(*arguments)
+    overload = dispatcher.overloads.get(tuple(map(dispatcher.typeof_pyval, arguments)))
+    return dispatcher if overload is None else overload.entry_point
+
+
+class _PreparedCalls:
+    """The kernels' arguments of one controller, built once (:meth:`FlightController.
+    kernel_arguments`), with the tick's input buffers and the compiled specialisations of both
+    kernels. Valid while its ``sources`` are the controller's (:meth:`FlightController.
+    _prepared`); every per-tick array :meth:`FlightController.step` passes is a fresh
+    C-contiguous float64 array of the same shape as here, so the types stay those resolved."""
+
+    def __init__(self, controller: FlightController) -> None:
+        shape = controller.batch_shape
+        rows = math.prod(shape)
+        self.rows = rows
+        law_prefix, law_states, finish_prefix, finish_states = controller.kernel_arguments()
+        self.sources = controller._argument_sources()
+        inputs = [np.zeros((rows, width)) for width in (2, 2, 2)]
+        inputs += [np.zeros(rows), np.zeros(rows)]
+        #: The optional inputs' (N, n) buffers, holding their defaults until given.
+        self.optional = [np.full((rows, 4), 0.0), np.full((rows, 2), 0.0),
+                         np.full((rows, 4), 1.0), np.full((rows, 3), 0.0),
+                         np.full((rows, 2), 0.0), np.full(rows, 0.0)]
+        views = [a.reshape(shape + a.shape[1:]) for a in inputs]
+        self.setpoint, self.position, self.velocity, self.pitch, self.pitch_rate = views
+        self._views = [a.reshape(shape + a.shape[1:]) for a in self.optional]
+        self._given = [False] * len(self.optional)
+        self.quaternion = self.optional[QUATERNION]
+        self.check = np.empty((rows, 2))
+        self.flags = np.empty((rows, 4))
+        self.no_lateral_reference = np.zeros((rows, 3))
+        self.actuators = law_states[13]
+        self.previous_input = law_states[12]
+        self.law_head = law_prefix
+        self.law_middle = (*inputs, self.optional[ESTIMATE], self.optional[DISTURBANCE],
+                           *law_states)
+        self.finish_head = finish_prefix
+        self.finish_middle = (self.optional[QUATERNION], self.optional[BODY_RATES],
+                              self.optional[LATERAL_POSITION], self.optional[LATERAL_SETPOINT],
+                              *finish_states)
+        #: The kernels' entry points, resolved at their first call (:func:`_compiled`).
+        self.law: Callable[..., None] | None = None
+        self.finish: Callable[..., None] | None = None
+
+    def fill(self, index: int, value: ArrayLike | None) -> None:
+        """Optional input ``index`` ← ``value`` (broadcast to the batch), or its default when
+        None (written only when the buffer holds an earlier value)."""
+        if value is not None:
+            self._given[index] = True
+            self._views[index][...] = value
+        elif self._given[index]:
+            self._views[index][...] = _DEFAULTS[index]
+            self._given[index] = False
+
+
+#: Each controller's prepared calls. Kept beside the controllers, not on them: they hold views
+#: of a controller's state arrays, which a copy (``copy.deepcopy`` copies a view as an array
+#: of its own) or the envelope's state discovery (:mod:`stvtol_control.envelope_state`) must
+#: not take for its states; a copy prepares its own.
+_PREPARED: weakref.WeakKeyDictionary[FlightController, _PreparedCalls] = \
+    weakref.WeakKeyDictionary()

@@ -20,7 +20,9 @@ number above ``max_condition`` raises :class:`SingularInputMatrixError`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -95,8 +97,15 @@ def _raise_singular(index: tuple[int, ...], det: float, cond: float, min_det: fl
     )
 
 
+def _invertible(det: Any, cond: Any, min_det: float, max_condition: float) -> Any:
+    """B invertible enough: min_det ≤ |det B| < ∞ and cond B < max_condition (NaN fails);
+    elementwise for arrays, a bool for floats."""
+    magnitude = abs(det)
+    return (magnitude >= min_det) & (magnitude < math.inf) & (cond < max_condition)
+
+
 def _bad_rows(det: Array, cond: Array, min_det: float, max_condition: float) -> Array:
-    return ~np.isfinite(det) | (np.abs(det) < min_det) | ~(cond < max_condition)
+    return ~_invertible(det, cond, min_det, max_condition)
 
 
 def check_input_matrix(b: Array, min_det: float, max_condition: float) -> None:
@@ -154,6 +163,9 @@ class ESMC:
         """Raise :class:`SingularInputMatrixError` for the first row whose (det B, cond B) in
         ``check`` (..., 2) (the kernel's output) is not invertible enough."""
         g = self.gains
+        if check.size == 2 and _invertible(check.item(0), check.item(1), g.min_det,
+                                           g.max_condition):
+            return  # one row, invertible: as the arrays' test below, on two floats
         bad = _bad_rows(check[..., 0], check[..., 1], g.min_det, g.max_condition)
         if np.any(bad):
             index = tuple(int(i) for i in np.argwhere(np.atleast_1d(bad))[0])
