@@ -18,6 +18,7 @@ Odometry older than ``odom_timeout_s`` marks the status STALE (the estimate keep
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -50,6 +51,8 @@ from stvtol_control.tick_gate import TIMEOUT_POLL_S, OdomSchedule
 from stvtol_dynamics.parameters import load_vehicle_parameters
 
 LOG_THROTTLE_S = 2.0
+#: y of a tick without a new measurement: the observer only predicts.
+_NO_MEASUREMENT = (math.nan, math.nan)
 
 PARAMETERS = (
     ParamSpec("kind", "scfo", "Observer: scfo, leso or lesof (switchable at runtime; the new "
@@ -253,33 +256,34 @@ class ObserverNode(StvtolNode):
             for old in [k for k in self.commands if k < tick - 1]:
                 del self.commands[old]
         now_ns = tick * self.tick_clock.period_ns
-        y = np.full(2, np.nan)
+        y = _NO_MEASUREMENT
         horizontal = rates = None
-        if self.latest is not None:
-            m = self.latest
-            horizontal = np.array([m.position[0], m.velocity_ned[0]])
+        m = self.latest
+        if m is not None:
+            horizontal = (m.position[0], m.velocity_ned[0])
             if m.stamp_ns > self.used_stamp_ns and m.stamp_ns <= now_ns:
-                y = np.array([m.pitch, m.position[2]])
-                rates = np.array([m.body_rates[1], m.velocity_ned[2]])
+                y = (m.pitch, m.position[2])
+                rates = (m.body_rates[1], m.velocity_ned[2])
                 self.used_stamp_ns = m.stamp_ns
                 self.counters["odom_corrections"] += 1
             else:
                 self.counters["predict_only"] += 1
         else:
             self.counters["predict_only"] += 1
-        if self.odometry and min(self.odometry) <= self.used_stamp_ns:
-            self.odometry = {k: v for k, v in self.odometry.items() if k > self.used_stamp_ns}
-        age = None if self.latest is None else (now_ns - self.latest.stamp_ns) * 1e-9
+        odometry = self.odometry
+        if odometry and next(iter(odometry)) <= self.used_stamp_ns:
+            # Stamps are stored in increasing order (_on_odom keeps only newer ones).
+            for old in [k for k in odometry if k <= self.used_stamp_ns]:
+                del odometry[old]
+        age = None if m is None else (now_ns - m.stamp_ns) * 1e-9
         stale = age is None or age > self.config["odom_timeout_s"]
         if stale:
             self.counters["stale_ticks"] += 1
         # The first measurement starts the estimate (x̂₁ = y, x̂₂ = measured rates, x̂₃ holding
         # the trim command of tick 0): stvtol_control.observers.
-        estimate, disturbance = self.observer.update(y, longitudinal_of(command), self.dt,
-                                                     horizontal, rates)
-        h = self.observer.horizontal.tolist()
-        d_q, d_w = disturbance.tolist()
-        theta, z, q, w = estimate.tolist()
+        observer = self.observer
+        observer.step(y, longitudinal_of(command), self.dt, horizontal, rates)
+        (theta, z, q, w), (d_q, d_w), h = observer.run_values()
         self.disturbance_pub.publish(self.encoders.disturbance(now_ns, d_q, d_w))
         self.state_pub.publish(self.encoders.state(now_ns, h[0], z, h[1], w, theta, q))
         self.counters["estimates"] += 1

@@ -129,6 +129,10 @@ class Observer:
         self._j2: Array = np.zeros(self.batch_shape + (2, 2))
         self._started = np.zeros(self.batch_shape, dtype=np.int64)
         self.last_error: Array = np.zeros(self.batch_shape + (2,))
+        # A single run's tick inputs (y, u, rates) as the kernel's (1, 2) rows, refilled each
+        # update; and the kernel's state views with the arrays they view (kernel_arguments).
+        self._input_rows = (np.empty((1, 2)), np.empty((1, 2)), np.empty((1, 2)))
+        self._kernel_views: tuple[tuple[int, ...], tuple] = ((), ())
         self.wait_for_measurement()
 
     @property
@@ -213,7 +217,7 @@ class Observer:
         """d̂ = (d̂_q, d̂_w), shape (..., 2), in the ground truth's convention (relative to the
         last command): x̂₃ − f(x̂), plus with the actuator model the modelled lag term
         a(x̂, u_a) − a(x̂, u_cmd)."""
-        return self.z[..., 2, :] - self._f + self._lag_term
+        return _disturbance(self.z[..., 2, :], self._f, self._lag_term)
 
     @property
     def external_disturbance(self) -> Array:
@@ -241,17 +245,38 @@ class Observer:
         whose first measurement this is starts there instead (module docstring).
 
         y = (θ, z) [rad, m], u = (δ [rad], σ_T), dt [s], horizontal = (x [m], u [m/s]),
-        rates = measured (q [rad/s], w [m/s]) for the start (default 0)."""
+        rates = measured (q [rad/s], w [m/s]) for the start (default 0). Returns
+        (:attr:`estimate`, :attr:`disturbance`)."""
+        self.step(y, u, dt, horizontal, rates)
+        return self.estimate, self.disturbance
+
+    def step(self, y: ArrayLike, u: ArrayLike, dt: float, horizontal: ArrayLike | None = None,
+             rates: ArrayLike | None = None) -> None:
+        """:meth:`update` without building its returned arrays (a node reads
+        :meth:`run_values` after it)."""
         if dt != self._checked_dt:
             self.check(dt)
         shape = self.batch_shape
         if horizontal is not None:
-            self.horizontal = np.broadcast_to(np.asarray(horizontal, float),
-                                              shape + (2,)).copy()
+            self.horizontal[...] = np.asarray(horizontal, float)
         prefix, states = self.kernel_arguments()
-        observer_rows(*prefix, float(dt), as_rows(y, shape, 2), as_rows(u, shape, 2),
-                      as_rows(0.0 if rates is None else rates, shape, 2), *states)
-        return self.estimate, self.disturbance
+        if shape:
+            y_rows, u_rows = as_rows(y, shape, 2), as_rows(u, shape, 2)
+            rate_rows = as_rows(0.0 if rates is None else rates, shape, 2)
+        else:  # one run: the inputs go into its own (1, 2) rows
+            y_rows, u_rows, rate_rows = self._input_rows
+            y_rows[0] = y
+            u_rows[0] = u
+            rate_rows[0] = 0.0 if rates is None else rates
+        observer_rows(*prefix, float(dt), y_rows, u_rows, rate_rows, *states)
+
+    def run_values(self) -> tuple[list[float], list[float], list[float]]:
+        """A single run's (batch shape ()) :attr:`estimate` [θ̂, ẑ, q̂, ŵ], :attr:`disturbance`
+        [d̂_q, d̂_w] and :attr:`horizontal` [x, u] as Python floats (the same numbers)."""
+        z, f, lag = self.z.tolist(), self._f.tolist(), self._lag_term.tolist()
+        return (z[0] + z[1],
+                [_disturbance(z[2][0], f[0], lag[0]), _disturbance(z[2][1], f[1], lag[1])],
+                self.horizontal.tolist())
 
     def kernel_arguments(self) -> tuple[tuple, tuple]:
         """What :meth:`update` hands :func:`~stvtol_control.kernels.observers.observer_rows`
@@ -259,11 +284,25 @@ class Observer:
         observer's own, updated in place (z, horizontal, f, J₁, J₂, started, actuator model,
         lag term, last innovation); the batch engine (``stvtol_campaign.engine``) steps the
         observer through them."""
-        return ((self.model.constants, self.constants, self._kernel_gains),
-                (self.z.reshape(-1, 2 * self.order), self.horizontal.reshape(-1, 2),
-                 self._f.reshape(-1, 2), self._j1.reshape(-1, 4), self._j2.reshape(-1, 4),
-                 self._started.reshape(-1, 1), self.actuators.state.reshape(-1, 2),
-                 self._lag_term.reshape(-1, 2), self.last_error.reshape(-1, 2)))
+        arrays = (self.z, self.horizontal, self._f, self._j1, self._j2, self._started,
+                  self.actuators.state, self._lag_term, self.last_error)
+        # The views are remade when one of those arrays was replaced (reset, load_state, …);
+        # the views keep the arrays they view alive, so an id is never reused meanwhile.
+        ids = tuple(map(id, arrays))
+        known, views = self._kernel_views
+        if ids != known:
+            z, horizontal, f, j1, j2, started, actuators, lag, last_error = arrays
+            views = (z.reshape(-1, 2 * self.order), horizontal.reshape(-1, 2),
+                     f.reshape(-1, 2), j1.reshape(-1, 4), j2.reshape(-1, 4),
+                     started.reshape(-1, 1), actuators.reshape(-1, 2), lag.reshape(-1, 2),
+                     last_error.reshape(-1, 2))
+            self._kernel_views = (ids, views)
+        return (self.model.constants, self.constants, self._kernel_gains), views
+
+
+def _disturbance(total: Array | float, f: Array | float, lag: Array | float) -> Array | float:
+    """d̂ = x̂₃ − f(x̂) + lag term (:attr:`Observer.disturbance`), of arrays or of floats."""
+    return total - f + lag
 
 
 class LESO(Observer):
