@@ -53,19 +53,21 @@ def measurement_from_fields(stamp_ns: int, child_frame_id: str,
     ``child_frame_id``; raises ValueError naming the field when a value is non-finite or the
     orientation is not a unit quaternion."""
     values = np.array(fields, dtype=float)
-    position, quaternion, velocity, rates = values[0:3], values[3:7], values[7:10], values[10:]
-    if not np.isfinite(values).all():
-        for name, value in (("pose.position", position), ("pose.orientation", quaternion),
-                            ("twist.linear", velocity), ("twist.angular", rates)):
+    if not all(map(math.isfinite, values.tolist())):
+        for name, value in (("pose.position", values[0:3]), ("pose.orientation", values[3:7]),
+                            ("twist.linear", values[7:10]), ("twist.angular", values[10:])):
             if not np.isfinite(value).all():
                 raise ValueError(f"odometry {name} is not finite: {value.tolist()}")
+    quaternion = values[3:7]
     norm = math.sqrt(float(quaternion @ quaternion))
     if abs(norm - 1.0) > 0.01:
         raise ValueError(f"odometry orientation has norm {norm:.4f}, not a unit quaternion")
     quaternion = quaternion / norm
     x, y, z, w = quaternion.tolist()
+    velocity = values[7:10]
     velocity_ned = velocity if child_frame_id == MAP_NED else _rotation(x, y, z, w) @ velocity
-    return Measurement(stamp_ns, position, quaternion, pitch_of(x, y, z, w), velocity_ned, rates)
+    return Measurement(stamp_ns, values[0:3], quaternion, pitch_of(x, y, z, w), velocity_ned,
+                       values[10:])
 
 
 def _rotation(x: float, y: float, z: float, w: float) -> Array:
@@ -77,9 +79,9 @@ def _rotation(x: float, y: float, z: float, w: float) -> Array:
     x, y, z, w = x / norm, y / norm, z / norm, w / norm
     x2, y2, z2, w2 = x * x, y * y, z * z, w * w
     xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
-    return np.array([[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
-                     [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
-                     [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]])
+    return np.array([x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw),
+                     2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw),
+                     2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]).reshape(3, 3)
 
 
 def command_from_joint_state(message: JointState) -> Array:
