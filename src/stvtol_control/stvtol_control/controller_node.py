@@ -70,6 +70,7 @@ def _finite(values: np.ndarray) -> bool:
     """Every element of a small 1-D array finite (cheaper than ``np.isfinite`` on a few)."""
     return all(map(math.isfinite, values.tolist()))
 
+
 PARAMETERS = (
     ParamSpec("law", "esmc", "Inner law: esmc (needs the observer) or pid; switchable at "
               "runtime (to pid bumplessly).", choices=CONTROL_LAWS),
@@ -290,6 +291,16 @@ class ControllerNode(StvtolNode):
             streams += ("setpoint",)  # the tick's own target: deterministic in any process layout
         return streams
 
+    @property
+    def required(self) -> tuple[str, ...]:
+        """The streams a tick needs before it is processed (:meth:`_required`)."""
+        return self._required_streams
+
+    @required.setter
+    def required(self, streams: tuple[str, ...]) -> None:
+        self._required_streams = tuple(streams)
+        self._required_set = frozenset(streams)
+
     def _on_trigger(self, stream: str, fields: tuple) -> None:
         # Every trigger stream is kept per tick (not only the current law's), so a runtime law
         # switch between the arrival of a tick's inputs and its processing cannot stall it;
@@ -305,8 +316,10 @@ class ControllerNode(StvtolNode):
             if stream in self.required:
                 self._count("input_rejected", f"{stream} stamp late (tick {tick} answered)")
             return
-        slot = self.pending.setdefault(tick, {})
-        self.pending_since.setdefault(tick, time.monotonic())
+        slot = self.pending.get(tick)
+        if slot is None:  # (pending and pending_since gain and lose a tick together)
+            slot = self.pending[tick] = {}
+            self.pending_since[tick] = time.monotonic()
         slot[stream] = fields[-1]
         self._process()
 
@@ -325,19 +338,19 @@ class ControllerNode(StvtolNode):
 
     def _on_setpoint(self, fields: tuple) -> None:
         """``fields``: :func:`stvtol_common.wire.pose_stamped_fields` of the sample."""
-        target = np.array(fields[2][:3], dtype=float)
-        if not np.all(np.isfinite(target)):
-            self._count("setpoint_rejected", f"setpoint not finite: {target.tolist()}")
+        target = fields[2][:3]  # position (x, y, z) [m], Python floats
+        if not all(map(math.isfinite, target)):
+            self._count("setpoint_rejected", f"setpoint not finite: {[float(v) for v in target]}")
             return
-        if "setpoint" in self.required:
+        if "setpoint" in self._required_set:
             self._on_trigger("setpoint", fields)  # applied when its tick is processed
         else:
-            self.setpoint = target
+            self.setpoint = np.array(target, dtype=float)
 
     # -- processing ------------------------------------------------------------------------
     def _ready(self, tick: int) -> bool:
-        slot = self.pending.get(tick, {})
-        if any(name not in slot for name in self.required):
+        slot = self.pending.get(tick)
+        if slot is None or not slot.keys() >= self._required_set:
             return False
         capture = self.schedule.expected_capture_tick(tick)
         if capture is not None:  # lockstep and real time alike
@@ -370,11 +383,12 @@ class ControllerNode(StvtolNode):
     def _skip_incomplete(self) -> None:
         """Real time: move past ticks that lack a required sample once a later tick has all of
         its own (the earlier ones' samples were lost, or will come too late to matter)."""
+        required = self._required_set
         slot = self.pending.get(self.next_tick)
-        if slot is not None and all(name in slot for name in self.required):
+        if slot is not None and slot.keys() >= required:
             return
         complete = [k for k, later in self.pending.items() if k > self.next_tick
-                    and all(name in later for name in self.required)]
+                    and later.keys() >= required]
         if complete:
             first = min(complete)
             self.counters["ticks_skipped"] += first - self.next_tick
@@ -383,21 +397,22 @@ class ControllerNode(StvtolNode):
     def _inputs(self, estimate: Any, disturbance: Any, gyro_q: float | None,
                 gyro: np.ndarray | None = None) -> ControllerInputs:
         """The core's inputs; ``gyro`` (p, q, r) [rad/s] are the 6-DOF hold's body rates
-        (the odometry's, when no gyro sample is at hand, e.g. at a law switch)."""
+        (the odometry's, when no gyro sample is at hand, e.g. at a law switch). The (x, z)
+        pairs are views of the (x, y, z) vectors (the core copies what it is given)."""
         m = self.latest
         if m is None:
             raise ValueError("no odometry yet")
-        lateral: dict[str, Any] = {}
-        if self.six_dof:
-            lateral = dict(quaternion=m.quaternion,
-                           body_rates=m.body_rates if gyro is None else gyro,
-                           lateral_position=np.array([m.position[1], m.velocity_ned[1]]),
-                           lateral_setpoint=self.setpoint[1])
+        setpoint = self.setpoint
+        pitch_rate = m.body_rates[1] if gyro_q is None else gyro_q
+        if not self.six_dof:
+            return ControllerInputs(setpoint[::2], m.position[::2], m.velocity_ned[::2],
+                                    m.pitch, pitch_rate, estimate, disturbance)
         return ControllerInputs(
-            setpoint=self.setpoint[[0, 2]], position=m.position[[0, 2]],
-            velocity=m.velocity_ned[[0, 2]], pitch=m.pitch,
-            pitch_rate=m.body_rates[1] if gyro_q is None else gyro_q,
-            estimate=estimate, disturbance=disturbance, **lateral)
+            setpoint[::2], m.position[::2], m.velocity_ned[::2], m.pitch, pitch_rate, estimate,
+            disturbance, quaternion=m.quaternion,
+            body_rates=m.body_rates if gyro is None else gyro,
+            lateral_position=(m.position[1], m.velocity_ned[1]),
+            lateral_setpoint=setpoint[1])
 
     def _control(self, tick: int, slot: Mapping[str, Any]) -> None:
         if "setpoint" in slot:
@@ -410,7 +425,6 @@ class ControllerNode(StvtolNode):
             reason = (f"odometry stale: newest is {(now_ns - self.latest.stamp_ns) * 1e-9:.3f} s"
                       f" old (timeout {self.config['odom_timeout_s']:g} s)")
         output = None
-        reference = None
         if reason is None:
             try:
                 estimate = disturbance = None
@@ -428,8 +442,8 @@ class ControllerNode(StvtolNode):
                         raise ValueError("observer estimate is not finite")
                 if "disturbance" in required:
                     accel = slot["disturbance"]
-                    disturbance = np.array([accel[4], accel[2]])
-                    if not _finite(disturbance):
+                    disturbance = (accel[4], accel[2])  # (d̂_q, d̂_w), Python floats
+                    if not (math.isfinite(disturbance[0]) and math.isfinite(disturbance[1])):
                         raise ValueError("observer estimate is not finite")
                 if "imu" in required:
                     gyro_q = float(slot["imu"][5])
@@ -441,9 +455,17 @@ class ControllerNode(StvtolNode):
                 reason = str(error)
             except ValueError as error:
                 reason = f"bad input: {error}"
-        if output is not None and _finite(output.command):
+        valid = output is not None and _finite(output.command)
+        if valid:
             command = output.command
             self.has_valid_command = True
+        else:
+            reason = reason or "non-finite command"
+            command = self.core.last_command  # held: last valid command (or the trim)
+        # The command first: the plant's next tick waits for it, nothing waits for the reference
+        # (encoded after it) or the log.
+        self.command_pub.publish(self.encoders.command(now_ns, command))
+        if valid:
             ref = output.reference.tolist()
             y_d, attitude = 0.0, None
             if output.lateral_reference is not None:
@@ -451,18 +473,13 @@ class ControllerNode(StvtolNode):
                 attitude = [float(v) for v in attitude_with_roll_yaw(ref[4], roll_r, yaw_r)]
                 if np.any(output.lateral_limited):
                     self.counters["lateral_limited_ticks"] += 1
-            reference = self.encoders.state(now_ns, ref[0], ref[1], ref[2], ref[3], ref[4],
-                                            ref[5], y=y_d, quaternion=attitude)
+            self.reference_pub.publish(self.encoders.state(
+                now_ns, ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], y=y_d,
+                quaternion=attitude))
         else:
-            reason = reason or "non-finite command"
-            command = self.core.last_command  # held: last valid command (or the trim)
             self.counters["safe_output_ticks"] += 1
             self.get_logger().warning(f"tick {tick}: safe output (last valid command held): "
                                       f"{reason}", throttle_duration_sec=LOG_THROTTLE_S)
-        # The command first: the plant's next tick waits for it, nothing waits for the reference.
-        self.command_pub.publish(self.encoders.command(now_ns, command))
-        if reference is not None:
-            self.reference_pub.publish(reference)
         self.counters["commands"] += 1
         safe = reason is not None
         if safe != self.safe_active or tick % 200 == 0:

@@ -122,3 +122,25 @@ def test_setpoints_and_waypoint_file(tmp_path):
     with pytest.raises(ValueError, match="not valid YAML"):
         path.write_text("waypoints: [")
         load_waypoints(path)
+
+
+def test_esmc_check_of_one_row_agrees_with_the_batch_test(model):
+    """One (det B, cond B) row is tested on two floats: the same verdict as in a batch."""
+    esmc = ESMC(model, EsmcGains(min_det=1e-3, max_condition=1e3))
+    rows = [(1.0, 10.0), (-1.0, 10.0), (1e-3, 999.0), (5e-4, 10.0), (-5e-4, 10.0),
+            (1.0, 1e3), (np.nan, 10.0), (np.inf, 10.0), (-np.inf, 10.0), (1.0, np.nan),
+            (1.0, np.inf)]
+    for row in rows:
+        with_good = np.array([[1.0, 10.0], row])
+        try:
+            esmc.check(with_good)
+            batch_error = None
+        except SingularInputMatrixError as error:
+            batch_error = str(error).replace("batch row (1,)", "batch row (0,)")
+        for one in (np.array(row), np.array([row])):
+            if batch_error is None:
+                esmc.check(one)
+            else:
+                with pytest.raises(SingularInputMatrixError) as raised:
+                    esmc.check(one)
+                assert str(raised.value) == batch_error
