@@ -36,7 +36,6 @@ from stvtol_common.timing import nanoseconds_to_stamp
 from stvtol_mocap_bridge.pose_estimator import (
     EstimatorConfig,
     MocapPoseEstimator,
-    PoseEstimate,
     Verdict,
 )
 from stvtol_mocap_bridge.stream_health import StreamHealth, StreamState
@@ -154,6 +153,7 @@ class MocapBridgeNode(StvtolNode):
         self._reported_dropouts = 0
         self.odom_published = 0
         self._odometry_encoder = wire.OdometryEncoder(MAP_NED, BASE_LINK_FRD)
+        self._filtered_pose = values["pose_output"] == "filtered"  # read-only parameter
 
         lockstep = bool(values["lockstep"])
         self._odom_pub = self.create_publisher(
@@ -228,19 +228,20 @@ class MocapBridgeNode(StvtolNode):
         """``fields``: :func:`stvtol_common.wire.pose_stamped_fields` of the sample."""
         stamp_ns, _, values = fields
         position, quaternion = values[:3], values[3:]
-        verdict, estimate = self.estimator.update(stamp_ns, position, quaternion)
-        if estimate is None:
+        estimator = self.estimator
+        verdict = estimator.step(stamp_ns, position, quaternion)
+        if not verdict.accepted:
             self.get_logger().warning(
                 f"{self.pose_topic}: rejected sample stamped {stamp_ns / 1e9:.6f} s: "
                 f"{_REJECTION_TEXT[verdict]} (position {position}, orientation {quaternion}); "
-                f"{self.estimator.counters.rejected} rejected so far",
+                f"{estimator.counters.rejected} rejected so far",
                 throttle_duration_sec=1.0)
             return
-        if estimate.reset and self.estimator.counters.resets > 1:
+        if verdict is Verdict.RESET and estimator.counters.resets > 1:
             self.get_logger().warning(
                 f"{self.pose_topic}: filter re-initialised after a gap longer than "
-                f"{self.estimator.config.reset_gap_s} s", throttle_duration_sec=1.0)
-        self._odom_pub.publish(self._odometry(stamp_ns, estimate))
+                f"{estimator.config.reset_gap_s} s", throttle_duration_sec=1.0)
+        self._odom_pub.publish(self._odometry(stamp_ns))
         self.odom_published += 1
         now_ns = self._now_ns()
         change = self.health.record_accepted(stamp_ns, now_ns)
@@ -248,17 +249,12 @@ class MocapBridgeNode(StvtolNode):
             self._log_transition(change, now_ns)
             self.publish_status(now_ns)
 
-    def _odometry(self, stamp_ns: int, estimate: PoseEstimate) -> bytes:
-        """nav_msgs/Odometry's CDR (:class:`stvtol_common.wire.OdometryEncoder`): NED pose with
-        its 6×6 covariance, FRD body velocity [m/s] and rates [rad/s] with theirs."""
-        filtered = self._values["pose_output"] == "filtered"
-        position = estimate.filtered_position_ned if filtered else estimate.position_ned
-        quaternion = (estimate.filtered_quaternion_frd_ned if filtered
-                      else estimate.quaternion_frd_ned)
-        covariance = estimate.filtered_pose_covariance if filtered else estimate.pose_covariance
-        return self._odometry_encoder.encode(stamp_ns, position, quaternion,
-                                             estimate.velocity_body, estimate.angular_rate_body,
-                                             covariance, estimate.twist_covariance)
+    def _odometry(self, stamp_ns: int) -> bytes:
+        """nav_msgs/Odometry's CDR of the sample just accepted (:class:`stvtol_common.wire.
+        OdometryEncoder`): NED pose with its 6×6 covariance, FRD body velocity [m/s] and rates
+        [rad/s] with theirs (:meth:`MocapPoseEstimator.odometry_values`)."""
+        return self._odometry_encoder.encode(
+            stamp_ns, *self.estimator.odometry_values(self._filtered_pose))
 
     # ---- diagnostics ------------------------------------------------------------------
     def _log_transition(self, state: StreamState, now_ns: int) -> None:

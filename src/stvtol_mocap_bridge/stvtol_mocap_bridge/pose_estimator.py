@@ -145,35 +145,71 @@ class MocapPoseEstimator:
         self, stamp_ns: int, position_mocap: ArrayLike, quaternion_mocap_xyzw: ArrayLike
     ) -> tuple[Verdict, PoseEstimate | None]:
         """Process one sample; returns the verdict and, when accepted, the estimate."""
-        position = np.asarray(position_mocap, dtype=np.float64).reshape(1, 3)
-        quaternion = np.asarray(quaternion_mocap_xyzw, dtype=np.float64).reshape(1, 4)
-        code = int(self._batch.step(int(stamp_ns), position, quaternion)[0])
-        verdict = VERDICTS[code]
-        self.last_verdict = verdict
+        verdict = self.step(stamp_ns, position_mocap, quaternion_mocap_xyzw)
         if not verdict.accepted:
             return verdict, None
-        return verdict, self._estimate(reset=code == kernel.RESET)
+        return verdict, self._estimate(reset=verdict is Verdict.RESET)
 
-    def _estimate(self, reset: bool) -> PoseEstimate:
+    def step(self, stamp_ns: int, position_mocap: ArrayLike,
+             quaternion_mocap_xyzw: ArrayLike) -> Verdict:
+        """:meth:`update` without building the estimate: the verdict. After an accepted sample
+        :meth:`odometry_values` reads what the bridge publishes of it."""
+        position = np.asarray(position_mocap, dtype=np.float64).reshape(1, 3)
+        quaternion = np.asarray(quaternion_mocap_xyzw, dtype=np.float64).reshape(1, 4)
+        verdict = VERDICTS[int(self._batch.step(int(stamp_ns), position, quaternion)[0])]
+        self.last_verdict = verdict
+        return verdict
+
+    def odometry_values(self, filtered: bool) -> tuple[list[float], list[float], list[float],
+                                                      list[float], NDArray[np.float64],
+                                                      NDArray[np.float64]]:
+        """The last accepted sample's odometry, as :class:`PoseEstimate` has it: the measured
+        (``filtered`` False) or filtered position [m] and quaternion FRD→NED (x, y, z, w), the
+        body velocity [m/s] and rates [rad/s] as floats; that pose's covariance and the twist
+        covariance, 36 values each (6×6 row-major)."""
+        row = self._batch.state[0]
+        covariances = self._covariances(row)
+        rate = kernel.ATTITUDE_FILTER + kernel.RATE_OFFSET
+        if filtered:
+            position = row[kernel.POSITION_FILTER:kernel.POSITION_FILTER + 3].tolist()
+            quaternion = list(self._filtered_attitude(row))
+            pose_covariance = covariances[1]
+        else:
+            position = row[kernel.MEASURED_POSITION:kernel.MEASURED_POSITION + 3].tolist()
+            quaternion = row[kernel.MEASURED_QUATERNION:kernel.MEASURED_QUATERNION + 4].tolist()
+            pose_covariance = covariances[0]
+        return (position, quaternion, row[kernel.VELOCITY_BODY:kernel.VELOCITY_BODY + 3].tolist(),
+                row[rate:rate + 3].tolist(), pose_covariance, covariances[2])
+
+    def _covariances(self, row: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(3, 36): the measured pose's, the filtered pose's and the twist's covariance (6×6
+        row-major, diagonal) of a state row. The isotropic velocity covariance is invariant
+        under the NED → body rotation."""
         constants = self._batch._constants
-        row = self._batch.state[0].copy()  # the estimate's arrays are views of this copy
-        position_filter = row[kernel.POSITION_FILTER:kernel.POSITION_FILTER + 9]
-        attitude_filter = row[kernel.ATTITUDE_FILTER:kernel.ATTITUDE_FILTER + 9]
-        attitude = tuple(row[kernel.ATTITUDE:kernel.ATTITUDE + 4].tolist())
-        rate = kernel.RATE_OFFSET
-        # Measured pose, filtered pose, twist; the isotropic velocity covariance is invariant
-        # under the NED → body rotation.
         covariances = np.zeros((3, 36))
         covariances[0, ::7] = ((constants.position_variance,) * 3
                                + (constants.attitude_variance,) * 3)
         covariances[1:, ::7] = row[_FILTER_VARIANCES]
-        pose_covariance, filtered_pose_covariance, twist_covariance = covariances.reshape(3, 6, 6)
+        return covariances
+
+    @staticmethod
+    def _filtered_attitude(row: NDArray[np.float64]) -> tuple[float, float, float, float]:
+        """The filtered attitude of a state row in scipy's canonical form."""
+        return scipy_canonical(tuple(row[kernel.ATTITUDE:kernel.ATTITUDE + 4].tolist()))
+
+    def _estimate(self, reset: bool) -> PoseEstimate:
+        row = self._batch.state[0].copy()  # the estimate's arrays are views of this copy
+        position_filter = row[kernel.POSITION_FILTER:kernel.POSITION_FILTER + 9]
+        attitude_filter = row[kernel.ATTITUDE_FILTER:kernel.ATTITUDE_FILTER + 9]
+        rate = kernel.RATE_OFFSET
+        pose_covariance, filtered_pose_covariance, twist_covariance = (
+            self._covariances(row).reshape(3, 6, 6))
         return PoseEstimate(
             stamp_ns=int(self._batch.flags[0, kernel.F_STAMP]),
             position_ned=row[kernel.MEASURED_POSITION:kernel.MEASURED_POSITION + 3],
             quaternion_frd_ned=row[kernel.MEASURED_QUATERNION:kernel.MEASURED_QUATERNION + 4],
             filtered_position_ned=position_filter[:3],
-            filtered_quaternion_frd_ned=np.array(scipy_canonical(attitude)),
+            filtered_quaternion_frd_ned=np.array(self._filtered_attitude(row)),
             velocity_ned=position_filter[rate:rate + 3],
             velocity_body=row[kernel.VELOCITY_BODY:kernel.VELOCITY_BODY + 3],
             angular_rate_body=attitude_filter[rate:rate + 3],
