@@ -23,7 +23,7 @@ from stvtol_common.entry import run_node
 from stvtol_common.node import StvtolNode
 from stvtol_common.params import ParameterError, ParamSpec, declare
 from stvtol_common.qos import lockstep_qos, stream_qos
-from stvtol_common.timing import TickClock, nanoseconds_to_stamp, stamp_to_nanoseconds
+from stvtol_common.timing import TickClock
 from stvtol_mocap_bridge.emulator_core import (
     EmulatorConfig,
     MocapEmulator,
@@ -108,8 +108,11 @@ class MocapEmulatorNode(StvtolNode):
         lockstep = bool(values["lockstep"])
         self._pose_pub = self.create_publisher(
             PoseStamped, self.pose_topic, stream_qos(lockstep, sensor_like=True))
+        self._pose_encoder = wire.PoseStampedEncoder(self.frame_id)
+        # The ground truth is read straight from its CDR (stvtol_common.wire's fast paths).
         self.create_subscription(
-            Odometry, "/stvtol/ground_truth/odom", self._on_ground_truth, lockstep_qos())
+            Odometry, "/stvtol/ground_truth/odom", self._on_ground_truth, lockstep_qos(),
+            decode=wire.odometry_fields)
         self.get_logger().info(
             f"emulating {self.pose_topic} ({values['mocap_frame']}) at "
             f"{values['control_rate_hz'] / values['rate_divisor']:.1f} Hz, latency "
@@ -121,19 +124,17 @@ class MocapEmulatorNode(StvtolNode):
             f"/stvtol/ground_truth/odom: skipped a message: {why} "
             f"({self.skipped_ground_truth} skipped so far)", throttle_duration_sec=1.0)
 
-    def _on_ground_truth(self, msg: Odometry) -> None:
-        stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
-        tick = self.clock.tick_of(msg.header.stamp)
+    def _on_ground_truth(self, fields: tuple) -> None:
+        """``fields``: :func:`stvtol_common.wire.odometry_fields` of the ground truth."""
+        stamp_ns, _, _, values = fields
+        tick = self.clock.tick_of_nanoseconds(stamp_ns)
         if tick is None:
             self._skip(f"stamp {stamp_ns} ns is not on the {self.clock.rate_hz} Hz tick grid")
             return
         if self.last_tick is not None and tick <= self.last_tick:
             self._skip(f"tick {tick} is not after the last tick {self.last_tick}")
             return
-        p = msg.pose.pose.position
-        o = msg.pose.pose.orientation
-        position = (p.x, p.y, p.z)
-        quaternion = (o.x, o.y, o.z, o.w)
+        position, quaternion = values[0:3], values[3:7]
         norm = math.sqrt(sum(c * c for c in quaternion))
         if not (all(map(math.isfinite, position + quaternion)) and norm > 0.0):
             self._skip(f"tick {tick}: NaN/Inf or zero quaternion in the pose")
@@ -145,9 +146,8 @@ class MocapEmulatorNode(StvtolNode):
             if not sample.delivered[0]:
                 self.dropped += 1
                 continue
-            self._pose_pub.publish(wire.pose_stamped(
-                nanoseconds_to_stamp(sample.stamp_ns), self.frame_id, sample.position[0],
-                sample.quaternion_xyzw[0]))
+            self._pose_pub.publish(self._pose_encoder.encode(
+                sample.stamp_ns, sample.position[0], sample.quaternion_xyzw[0]))
             self.published += 1
 
 
