@@ -101,7 +101,7 @@ def command_from_positions(names: Sequence[str], positions: Sequence[float]) -> 
         if missing or len(names) != len(positions):
             raise ValueError(f"command lacks joints {missing or 'positions'}")
         command = np.array([by_name[name] for name in L.JOINT_NAMES], dtype=float)
-    if not np.all(np.isfinite(command)):
+    if not all(map(math.isfinite, command.tolist())):
         raise ValueError(f"command is not finite: {command.tolist()}")
     return command
 

@@ -43,7 +43,9 @@ whenever Δt changes (:mod:`stvtol_control.gains`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -132,7 +134,10 @@ class Observer:
         # A single run's tick inputs (y, u, rates) as the kernel's (1, 2) rows, refilled each
         # update; and the kernel's state views with the arrays they view (kernel_arguments).
         self._input_rows = (np.empty((1, 2)), np.empty((1, 2)), np.empty((1, 2)))
-        self._kernel_views: tuple[tuple[int, ...], tuple] = ((), ())
+        self._kernel_views: tuple[tuple[int, ...], tuple, tuple] = ((), (), ())
+        #: The compiled observer_rows for one run's arguments (_specialisation; None: none
+        #: found, call through the dispatcher), resolved again when the arguments change.
+        self._compiled: Callable[..., None] | None | object = _UNRESOLVED
         self.wait_for_measurement()
 
     @property
@@ -261,14 +266,23 @@ class Observer:
             self.horizontal[...] = np.asarray(horizontal, float)
         prefix, states = self.kernel_arguments()
         if shape:
-            y_rows, u_rows = as_rows(y, shape, 2), as_rows(u, shape, 2)
-            rate_rows = as_rows(0.0 if rates is None else rates, shape, 2)
-        else:  # one run: the inputs go into its own (1, 2) rows
-            y_rows, u_rows, rate_rows = self._input_rows
-            y_rows[0] = y
-            u_rows[0] = u
-            rate_rows[0] = 0.0 if rates is None else rates
-        observer_rows(*prefix, float(dt), y_rows, u_rows, rate_rows, *states)
+            observer_rows(*prefix, float(dt), as_rows(y, shape, 2), as_rows(u, shape, 2),
+                          as_rows(0.0 if rates is None else rates, shape, 2), *states)
+            return
+        # One run: the inputs go into its own (1, 2) rows, and the kernel is called through
+        # the specialisation the dispatcher picked for these very arguments.
+        y_rows, u_rows, rate_rows = self._input_rows
+        y_rows[0] = y
+        u_rows[0] = u
+        rate_rows[0] = 0.0 if rates is None else rates
+        arguments = (*prefix, float(dt), y_rows, u_rows, rate_rows, *states)
+        compiled = self._compiled
+        if compiled is _UNRESOLVED or compiled is None:
+            observer_rows(*arguments)
+            if compiled is _UNRESOLVED:
+                self._compiled = _specialisation(observer_rows, arguments)
+        else:
+            compiled(*arguments)  # type: ignore[operator]
 
     def run_values(self) -> tuple[list[float], list[float], list[float]]:
         """A single run's (batch shape ()) :attr:`estimate` [θ̂, ẑ, q̂, ŵ], :attr:`disturbance`
@@ -284,20 +298,44 @@ class Observer:
         observer's own, updated in place (z, horizontal, f, J₁, J₂, started, actuator model,
         lag term, last innovation); the batch engine (``stvtol_campaign.engine``) steps the
         observer through them."""
+        constants = (self.model.constants, self.constants, self._kernel_gains)
         arrays = (self.z, self.horizontal, self._f, self._j1, self._j2, self._started,
                   self.actuators.state, self._lag_term, self.last_error)
-        # The views are remade when one of those arrays was replaced (reset, load_state, …);
-        # the views keep the arrays they view alive, so an id is never reused meanwhile.
-        ids = tuple(map(id, arrays))
-        known, views = self._kernel_views
+        # The views are remade when one of those objects was replaced (reset, load_state, …);
+        # the cache keeps them alive, so an id is never reused meanwhile.
+        ids = tuple(map(id, constants + arrays))
+        known, prefix, views = self._kernel_views
         if ids != known:
             z, horizontal, f, j1, j2, started, actuators, lag, last_error = arrays
+            prefix = constants
             views = (z.reshape(-1, 2 * self.order), horizontal.reshape(-1, 2),
                      f.reshape(-1, 2), j1.reshape(-1, 4), j2.reshape(-1, 4),
                      started.reshape(-1, 1), actuators.reshape(-1, 2), lag.reshape(-1, 2),
                      last_error.reshape(-1, 2))
-            self._kernel_views = (ids, views)
-        return (self.model.constants, self.constants, self._kernel_gains), views
+            self._kernel_views = (ids, prefix, views)
+            self._compiled = _UNRESOLVED
+        return prefix, views
+
+
+#: :attr:`Observer._compiled` before it is looked up.
+_UNRESOLVED = object()
+
+
+def _specialisation(dispatcher: Any, arguments: tuple) -> Callable[..., Any] | None:
+    """The compiled function Numba's ``dispatcher`` runs for ``arguments``: the overload of
+    exactly their types (None when there is none, e.g. before the first call).
+
+    Calling it is what the dispatcher does after matching the argument types, minus that
+    matching, which for NamedTuple constants costs several times the kernel's own run (types
+    are resolved in Python, field by field, on every call). It is valid for these very
+    objects: the caller looks it up again whenever one of them is replaced, and the arrays are
+    the observer's own C-contiguous views and rows, whose types do not change."""
+    try:
+        signature = tuple(dispatcher.typeof_pyval(argument) for argument in arguments)
+        overload = dispatcher.overloads.get(signature)
+    except (AttributeError, TypeError, ValueError):
+        return None
+    return None if overload is None else overload.entry_point
 
 
 def _disturbance(total: Array | float, f: Array | float, lag: Array | float) -> Array | float:
