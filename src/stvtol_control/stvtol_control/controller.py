@@ -375,8 +375,8 @@ class FlightController:
         run.velocity[...] = inputs.velocity
         run.pitch[...] = inputs.pitch
         run.pitch_rate[...] = inputs.pitch_rate
-        run.fill(ESTIMATE, estimate)
-        run.fill(DISTURBANCE, disturbance if esmc else None)
+        run.fill(_ESTIMATE, estimate)
+        run.fill(_DISTURBANCE, disturbance if esmc else None)
         u_lon = np.empty((rows, 2))
         sliding = np.empty((rows, 2))
         reference = np.empty((rows, 6))
@@ -391,12 +391,12 @@ class FlightController:
             self.esmc.check(check)
         has_lateral = inputs.quaternion is not None and inputs.body_rates is not None
         has_position = has_lateral and inputs.lateral_position is not None
-        run.fill(QUATERNION, inputs.quaternion if has_lateral else None)
+        run.fill(_QUATERNION, inputs.quaternion if has_lateral else None)
         if has_lateral:
             check_quaternions(run.quaternion)
-        run.fill(BODY_RATES, inputs.body_rates if has_lateral else None)
-        run.fill(LATERAL_POSITION, inputs.lateral_position if has_position else None)
-        run.fill(LATERAL_SETPOINT, inputs.lateral_setpoint)
+        run.fill(_BODY_RATES, inputs.body_rates if has_lateral else None)
+        run.fill(_LATERAL_POSITION, inputs.lateral_position if has_position else None)
+        run.fill(_LATERAL_SETPOINT, inputs.lateral_setpoint)
         command = np.empty((rows, 4))
         lateral_reference = np.zeros((rows, 3)) if has_lateral else run.no_lateral_reference
         arguments = (*run.finish_head, flag, int(has_lateral), int(has_position),
@@ -418,7 +418,7 @@ class FlightController:
 
 #: The optional inputs' buffers (:class:`_PreparedCalls`) and the value each holds when the
 #: input is not given (what the kernels received as that input's default).
-ESTIMATE, DISTURBANCE, QUATERNION, BODY_RATES, LATERAL_POSITION, LATERAL_SETPOINT = range(6)
+_ESTIMATE, _DISTURBANCE, _QUATERNION, _BODY_RATES, _LATERAL_POSITION, _LATERAL_SETPOINT = range(6)
 _DEFAULTS = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
 
 
@@ -429,7 +429,10 @@ def _compiled(dispatcher: Any, arguments: tuple) -> Callable[..., None]:
     parameter namedtuples are typed in Python, per call); the dispatcher itself when it has
     no specialisation of exactly these types."""
     dispatcher(*arguments)
-    overload = dispatcher.overloads.get(tuple(map(dispatcher.typeof_pyval, arguments)))
+    overloads = getattr(dispatcher, "overloads", None)  # None: not compiled (NUMBA_DISABLE_JIT)
+    if overloads is None:
+        return dispatcher
+    overload = overloads.get(tuple(map(dispatcher.typeof_pyval, arguments)))
     return dispatcher if overload is None else overload.entry_point
 
 
@@ -456,18 +459,18 @@ class _PreparedCalls:
         self.setpoint, self.position, self.velocity, self.pitch, self.pitch_rate = views
         self._views = [a.reshape(shape + a.shape[1:]) for a in self.optional]
         self._given = [False] * len(self.optional)
-        self.quaternion = self.optional[QUATERNION]
+        self.quaternion = self.optional[_QUATERNION]
         self.check = np.empty((rows, 2))
         self.flags = np.empty((rows, 4))
         self.no_lateral_reference = np.zeros((rows, 3))
         self.actuators = law_states[13]
         self.previous_input = law_states[12]
         self.law_head = law_prefix
-        self.law_middle = (*inputs, self.optional[ESTIMATE], self.optional[DISTURBANCE],
+        self.law_middle = (*inputs, self.optional[_ESTIMATE], self.optional[_DISTURBANCE],
                            *law_states)
         self.finish_head = finish_prefix
-        self.finish_middle = (self.optional[QUATERNION], self.optional[BODY_RATES],
-                              self.optional[LATERAL_POSITION], self.optional[LATERAL_SETPOINT],
+        self.finish_middle = (self.optional[_QUATERNION], self.optional[_BODY_RATES],
+                              self.optional[_LATERAL_POSITION], self.optional[_LATERAL_SETPOINT],
                               *finish_states)
         #: The kernels' entry points, resolved at their first call (:func:`_compiled`).
         self.law: Callable[..., None] | None = None

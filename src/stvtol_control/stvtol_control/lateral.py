@@ -46,7 +46,7 @@ Array = NDArray[np.float64]
 def check_quaternions(quaternions: Array) -> None:
     """Raise ValueError (as ``quaternion_to_pitch`` does) for a zero or NaN quaternion in the
     rows of ``quaternions`` (..., 4)."""
-    if not np.all(np.max(np.abs(quaternions), axis=-1) > 0.0):
+    if not (np.abs(quaternions).max(axis=-1) > 0.0).all():  # max |q_i| > 0, NaN fails
         raise ValueError(f"quaternion {np.asarray(quaternions).tolist()} has zero or NaN norm")
 
 
