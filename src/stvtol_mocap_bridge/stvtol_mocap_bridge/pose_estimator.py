@@ -34,11 +34,14 @@ verdicts, counters and estimate in Python objects for the node.
 
 from __future__ import annotations
 
+import operator
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_mocap_bridge.arrays import specialisation
 from stvtol_mocap_bridge.batch_estimator import VERDICTS, BatchPoseEstimator
 from stvtol_mocap_bridge.estimator_config import (
     NANOSECONDS_PER_SECOND,
@@ -113,12 +116,20 @@ _FILTER_VARIANCES = np.array(
                                                         + kernel.P_RR_OFFSET] * 3])
 
 
+#: The stamps the kernel's int64 takes [ns].
+_INT64_MIN, _INT64_MAX = -(2**63), 2**63 - 1
+
+
 class MocapPoseEstimator:
     """Validate, convert and filter one mocap pose stream (module docstring)."""
 
     def __init__(self, config: EstimatorConfig | None = None) -> None:
         self._batch = BatchPoseEstimator(config or EstimatorConfig(), 1)
         self.last_verdict: Verdict | None = None
+        # The kernel's per-sample input rows and verdict, and its compiled specialisation for
+        # them with the settings' constants (arrays.specialisation; keyed by those objects).
+        self._rows = (np.empty((1, 3)), np.empty((1, 4)), np.empty(1, dtype=np.int64))
+        self._compiled: tuple[tuple, Callable[..., None] | None] = ((), None)
 
     @property
     def config(self) -> EstimatorConfig:
@@ -154,9 +165,23 @@ class MocapPoseEstimator:
              quaternion_mocap_xyzw: ArrayLike) -> Verdict:
         """:meth:`update` without building the estimate: the verdict. After an accepted sample
         :meth:`odometry_values` reads what the bridge publishes of it."""
-        position = np.asarray(position_mocap, dtype=np.float64).reshape(1, 3)
-        quaternion = np.asarray(quaternion_mocap_xyzw, dtype=np.float64).reshape(1, 4)
-        verdict = VERDICTS[int(self._batch.step(int(stamp_ns), position, quaternion)[0])]
+        batch = self._batch
+        positions, quaternions, verdicts = self._rows
+        positions[...] = np.asarray(position_mocap, dtype=np.float64).reshape(1, 3)
+        quaternions[...] = np.asarray(quaternion_mocap_xyzw, dtype=np.float64).reshape(1, 4)
+        arguments = (batch._constants, batch._world, batch._forward, int(stamp_ns), positions,
+                     quaternions, batch._all_present, batch.flags, batch.state, batch.counters,
+                     verdicts)
+        objects = arguments[:3] + arguments[6:10]  # the others are this estimator's own
+        known, compiled = self._compiled
+        same = len(known) == len(objects) and all(map(operator.is_, known, objects))
+        if same and compiled is not None and _INT64_MIN <= arguments[3] <= _INT64_MAX:
+            compiled(*arguments)
+        else:
+            kernel.update_rows(*arguments)
+            if not same:
+                self._compiled = (objects, specialisation(kernel.update_rows, arguments))
+        verdict = VERDICTS[int(verdicts[0])]
         self.last_verdict = verdict
         return verdict
 
