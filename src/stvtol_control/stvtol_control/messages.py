@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from nav_msgs.msg import Odometry
@@ -23,9 +23,9 @@ from stvtol_dynamics import layout as L
 Array = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class Measurement:
-    """One odometry sample in the controller's terms (NED, SI)."""
+class Measurement(NamedTuple):
+    """One odometry sample in the controller's terms (NED, SI); immutable (a NamedTuple: made
+    on every odometry message, several times cheaper than a frozen dataclass)."""
 
     stamp_ns: int
     position: Array  # (3,) NED
@@ -53,7 +53,7 @@ def measurement_from_fields(stamp_ns: int, child_frame_id: str,
     ``child_frame_id``; raises ValueError naming the field when a value is non-finite or the
     orientation is not a unit quaternion."""
     values = np.array(fields, dtype=float)
-    if not all(map(math.isfinite, values.tolist())):
+    if not all(map(math.isfinite, fields)):
         for name, value in (("pose.position", values[0:3]), ("pose.orientation", values[3:7]),
                             ("twist.linear", values[7:10]), ("twist.angular", values[10:])):
             if not np.isfinite(value).all():
@@ -62,12 +62,11 @@ def measurement_from_fields(stamp_ns: int, child_frame_id: str,
     norm = math.sqrt(float(quaternion @ quaternion))
     if abs(norm - 1.0) > 0.01:
         raise ValueError(f"odometry orientation has norm {norm:.4f}, not a unit quaternion")
-    quaternion = quaternion / norm
-    x, y, z, w = quaternion.tolist()
+    x, y, z, w = (float(c) / norm for c in fields[3:7])  # q/‖q‖, elementwise as in numpy
     velocity = values[7:10]
     velocity_ned = velocity if child_frame_id == MAP_NED else _rotation(x, y, z, w) @ velocity
-    return Measurement(stamp_ns, values[0:3], quaternion, pitch_of(x, y, z, w), velocity_ned,
-                       values[10:])
+    return Measurement(stamp_ns, values[0:3], np.array([x, y, z, w]), pitch_of(x, y, z, w),
+                       velocity_ned, values[10:])
 
 
 def _rotation(x: float, y: float, z: float, w: float) -> Array:
