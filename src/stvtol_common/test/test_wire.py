@@ -267,6 +267,7 @@ def test_encoders_make_the_bytes_of_the_builders(frames):
     accel = wire.AccelStampedEncoder(frames[0])
     names = ["left_servo", "right_servo", "left_motor", "right_motor"]
     joints = wire.JointStateEncoder(names)
+    pose = wire.PoseStampedEncoder(frames[0])
     for count in range(6):
         v = rng.normal(size=86) * 10.0 ** rng.integers(-300, 300)
         stamp_ns = int(rng.integers(0, 2**31)) * 1_000_000_000 + int(rng.integers(0, 10**9))
@@ -279,3 +280,24 @@ def test_encoders_make_the_bytes_of_the_builders(frames):
             wire.encode(wire.accel_stamped(stamp, frames[0], v[:3], v[3:6]))
         assert joints.encode(stamp_ns, v[:4]) == wire.encode(wire.joint_state(stamp, names,
                                                                               v[:4]))
+        assert pose.encode(stamp_ns, v[:3], tuple(v[3:7])) == \
+            wire.encode(wire.pose_stamped(stamp, frames[0], v[:3], v[3:7]))
+
+
+def test_joint_state_names_are_recognised_only_by_all_their_bytes():
+    # The decoder remembers the last frame_id and names by their bytes: the same bytes give
+    # the same names; any other bytes (other names, a corrupted one) are decoded afresh.
+    from stvtol_common import wire
+
+    def payload(names, positions):
+        return wire.encode(wire.joint_state(_stamp(1, 2), names, positions))
+
+    first, other = ["left_servo", "right_servo"], ["left_servo", "right_servX"]
+    for names in (first, first, other, first, ["a"] * 3, first):
+        stamp_ns, decoded, positions = wire.joint_state_fields(payload(names, np.ones(len(names))))
+        assert (stamp_ns, decoded, positions) == (1_000_000_002, names, (1.0,) * len(names))
+        decoded.append("changed")  # a fresh list each time: the remembered names stay as sent
+    bad = bytearray(payload(first, np.ones(2)))
+    bad[bad.index(b"right_servo") + 11] = 0x41  # a name's NUL overwritten
+    with pytest.raises(UndecodableMessageError, match="do not decode"):
+        wire.joint_state_fields(bytes(bad))

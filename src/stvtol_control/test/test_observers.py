@@ -79,3 +79,29 @@ def test_reset_starts_with_zero_disturbance_estimate(model):
     np.testing.assert_allclose(observer.disturbance, 0.0, atol=1e-12)
     with pytest.raises(ValueError, match="not one of"):
         make_observer("kalman", model, ObserverConfig())
+
+
+@pytest.mark.parametrize("kind", ["scfo", "leso", "lesof"])
+def test_step_and_run_values_are_update_for_one_run_also_after_replaced_state(model, kind):
+    # One run's step calls the kernel's compiled specialisation directly (a batch of one goes
+    # through the dispatcher); replacing a state array (reset, load_state, started) must make
+    # it look the arguments up again.
+    config = ObserverConfig(omega=25.0, dt=DT, actuator_model=True)
+    plain = make_observer(kind, model, config, batch_shape=(1,))
+    fast = make_observer(kind, model, config)
+    y, u = noisy_sequence(model, n=120)
+    rates = (0.01, -0.02)
+    for k in range(len(y)):
+        if k == 40:
+            for observer in (plain, fast):
+                observer.reset(y[k], horizontal=(0.3, 0.1))
+        if k == 80:
+            for observer in (plain, fast):
+                observer.load_state(observer.z.copy(), observer.horizontal, started=False)
+        given_y = y[k] if k % 7 else (np.nan, np.nan)
+        x, d = plain.update(given_y, u[k], DT, (0.1 + 0.01 * k, 0.2), rates)
+        fast.step(given_y, u[k], DT, (0.1 + 0.01 * k, 0.2), rates)
+        estimate, disturbance, horizontal = fast.run_values()
+        assert estimate == x[0].tolist() and disturbance == d[0].tolist()
+        assert horizontal == plain.horizontal[0].tolist()
+    assert fast._compiled is not None  # the run went through the specialisation

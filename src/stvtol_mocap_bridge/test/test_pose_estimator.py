@@ -234,3 +234,40 @@ def test_kernel_verdict_codes_are_the_verdict_order():
              Verdict.OUT_OF_ORDER: kernel.OUT_OF_ORDER, Verdict.NON_FINITE: kernel.NON_FINITE,
              Verdict.BAD_QUATERNION: kernel.BAD_QUATERNION, Verdict.JUMP: kernel.JUMP}
     assert [codes[v] for v in Verdict] == list(range(len(Verdict)))
+
+
+def test_step_and_odometry_values_are_the_estimate_also_after_a_settings_change():
+    # The bridge's path: step (the kernel's specialisation, looked up again when the settings
+    # change) and odometry_values give what update's PoseEstimate holds, in both pose modes;
+    # a batch of one (the dispatcher) sees the same verdicts.
+    from stvtol_mocap_bridge.batch_estimator import VERDICTS, BatchPoseEstimator
+
+    rng = np.random.default_rng(8)
+    plain, fast = MocapPoseEstimator(), MocapPoseEstimator()
+    batch = BatchPoseEstimator(EstimatorConfig(), 1)
+    for k in range(300):
+        if k == 150:
+            changed = EstimatorConfig(max_speed_mps=9.0, jump_margin_m=0.03)
+            plain.config = fast.config = batch.config = changed
+        position, _, attitude, _ = trajectory(k * DT)
+        noisy = position + 0.001 * rng.standard_normal(3) + (0.5 if k % 37 == 5 else 0.0)
+        stamp, p, q = clean_sample(k + (40 if k >= 200 else 0) * (k % 2), noisy, attitude)
+        verdict, estimate = plain.update(stamp, p, q)
+        assert fast.step(stamp, p, q) is verdict
+        assert VERDICTS[int(batch.step(stamp, p, q)[0])] is verdict
+        if estimate is None:
+            continue
+        for filtered in (False, True):
+            values = fast.odometry_values(filtered)
+            expected = ((estimate.filtered_position_ned, estimate.filtered_quaternion_frd_ned,
+                         estimate.filtered_pose_covariance) if filtered else
+                        (estimate.position_ned, estimate.quaternion_frd_ned,
+                         estimate.pose_covariance))
+            assert values[0] == expected[0].tolist() and values[1] == expected[1].tolist()
+            assert values[2] == estimate.velocity_body.tolist()
+            assert values[3] == estimate.angular_rate_body.tolist()
+            assert values[4].tolist() == expected[2].ravel().tolist()
+            assert values[5].tolist() == estimate.twist_covariance.ravel().tolist()
+    np.testing.assert_array_equal(fast._batch.state, batch.state)
+    assert fast.counters == plain.counters and fast.counters.jump > 0
+    assert fast._compiled[1] is not None
