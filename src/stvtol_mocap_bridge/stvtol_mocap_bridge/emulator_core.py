@@ -30,13 +30,14 @@ Python bookkeeping here.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_mocap_bridge.arrays import kernel_array
+from stvtol_mocap_bridge.arrays import kernel_array, specialisation
 from stvtol_mocap_bridge.kernels.emulator import (
     NORMALS,
     UNIFORMS,
@@ -139,6 +140,11 @@ class MocapEmulator:
         self._pending: deque[MocapSample] = deque()
         self._next_outlier = 0
         self.captures = 0
+        # One run (B = 1): the true pose's own kernel rows, and the kernels' compiled
+        # specialisations for them (arrays.specialisation; the other arguments are made the
+        # same way on every capture), found on the first capture.
+        self._rows = (np.empty((1, 3)), np.empty((1, 4)))
+        self._compiled: tuple[Callable[..., Any] | None, Callable[..., Any] | None] | None = None
 
     @property
     def batch_size(self) -> int:
@@ -173,8 +179,8 @@ class MocapEmulator:
             generator.standard_normal(out=normals[row])
             generator.random(out=uniforms[row])
         self.captures += 1
-        drop, outlier = self._schedule([stamp_ns])
-        return normals, uniforms, bool(drop[0]), bool(outlier[0])
+        drop, outlier = self._scheduled(stamp_ns)
+        return normals, uniforms, drop, outlier
 
     def plan_captures(self, stamps_ns: Sequence[int]) -> tuple[
             NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
@@ -197,38 +203,55 @@ class MocapEmulator:
     def _schedule(self, stamps_ns: Sequence[int]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """(C,) whether a dropout window covers each capture and whether an outlier is due
         (the first capture at or after each ``outlier_times_s`` entry)."""
-        config = self.config
         drop = np.zeros(len(stamps_ns), dtype=np.bool_)
         outlier = np.zeros(len(stamps_ns), dtype=np.bool_)
-        times = config.outlier_times_s
         for c, stamp_ns in enumerate(stamps_ns):
-            time_s = stamp_ns / NANOSECONDS_PER_SECOND
-            drop[c] = any(start <= time_s < end for start, end in config.dropout_windows_s)
-            while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
-                outlier[c] = True
-                self._next_outlier += 1
+            drop[c], outlier[c] = self._scheduled(stamp_ns)
+        return drop, outlier
+
+    def _scheduled(self, stamp_ns: int) -> tuple[bool, bool]:
+        """:meth:`_schedule` of the next capture, stamped ``stamp_ns``."""
+        config = self.config
+        time_s = stamp_ns / NANOSECONDS_PER_SECOND
+        drop = any(start <= time_s < end for start, end in config.dropout_windows_s)
+        outlier = False
+        times = config.outlier_times_s
+        while self._next_outlier < len(times) and times[self._next_outlier] <= time_s:
+            outlier = True
+            self._next_outlier += 1
         return drop, outlier
 
     def _capture(
         self, tick: int, stamp_ns: int, position_ned: ArrayLike, quaternion_frd_ned: ArrayLike
     ) -> MocapSample:
         batch = self.batch_size
-        position = kernel_array(position_ned, (batch, 3))
-        quaternion = kernel_array(quaternion_frd_ned, (batch, 4))
+        if batch == 1:
+            position, quaternion = self._rows
+            position[...] = np.asarray(position_ned, dtype=np.float64)
+            quaternion[...] = np.asarray(quaternion_frd_ned, dtype=np.float64)
+            check, capture = self._compiled or (valid_attitudes, capture_rows)
+        else:
+            position = kernel_array(position_ned, (batch, 3))
+            quaternion = kernel_array(quaternion_frd_ned, (batch, 4))
+            check, capture = valid_attitudes, capture_rows
         # scipy's Rotation.from_quat, which the model composed with, refuses a zero, NaN or Inf
         # quaternion: so does this (every component finite, not all zero, in every row).
-        if not valid_attitudes(quaternion):
+        if not check(quaternion):
             raise ValueError("Found zero, NaN or Inf norm quaternions in the true attitude")
         normals, uniforms, scheduled_drop, scheduled_outlier = self.plan_capture(stamp_ns)
         out_position = np.empty((batch, 3))
         out_quaternion = np.empty((batch, 4))
         delivered = np.empty(batch, dtype=np.bool_)
         outlier = np.empty(batch, dtype=np.bool_)
-        capture_rows(self._constants, self._world_inverse, self._backward, position, quaternion,
+        arguments = (self._constants, self._world_inverse, self._backward, position, quaternion,
                      normals, uniforms, scheduled_drop, scheduled_outlier, out_position,
                      out_quaternion, delivered, outlier)
+        capture(*arguments)
+        if batch == 1 and self._compiled is None:
+            found = (specialisation(valid_attitudes, (quaternion,)),
+                     specialisation(capture_rows, arguments))
+            self._compiled = (found[0] or valid_attitudes, found[1] or capture_rows)
         return MocapSample(
             capture_tick=int(tick), stamp_ns=int(stamp_ns), position=out_position,
             quaternion_xyzw=out_quaternion, delivered=delivered, outlier=outlier,
         )
-
