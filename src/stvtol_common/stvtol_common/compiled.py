@@ -94,6 +94,25 @@ def kernel(function: F) -> F:
     return njit(**KERNEL_OPTIONS)(function)
 
 
+def specialisation(dispatcher: Any, arguments: tuple) -> Callable[..., Any] | None:
+    """The compiled function the kernel ``dispatcher`` runs for ``arguments``: the overload of
+    exactly their types, or None (none compiled for them yet, or no JIT).
+
+    Calling it is what the dispatcher does after matching the argument types, minus the
+    matching, which for the ``NamedTuple`` constants is done in Python, field by field, on
+    every call (several µs, more than a one-row kernel runs). A caller keeps it only while it
+    passes the very same argument objects (its own C arrays, its constants), whose types cannot
+    change, and looks it up again when one is replaced. It relies on Numba's dispatcher
+    internals (``overloads``, ``typeof_pyval``, ``entry_point``; Numba 0.6x): where they are
+    missing the answer is None and the caller keeps the dispatcher."""
+    try:
+        signature = tuple(dispatcher.typeof_pyval(argument) for argument in arguments)
+        overload = dispatcher.overloads.get(signature)
+    except (AttributeError, TypeError, ValueError):
+        return None
+    return None if overload is None else overload.entry_point
+
+
 def warm(modules: Sequence[str] = KERNEL_MODULES) -> list[tuple[str, float]]:
     """Import each module and call its ``warm()``; returns (module, seconds) per module.
 

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_common.compiled import specialisation
 from stvtol_control.actuator_model import ActuatorModel
 from stvtol_control.allocation import ActuatorLimits
 from stvtol_control.esmc import ESMC, EsmcGains
@@ -429,11 +430,7 @@ def _compiled(dispatcher: Any, arguments: tuple) -> Callable[..., None]:
     parameter namedtuples are typed in Python, per call); the dispatcher itself when it has
     no specialisation of exactly these types."""
     dispatcher(*arguments)
-    overloads = getattr(dispatcher, "overloads", None)  # None: not compiled (NUMBA_DISABLE_JIT)
-    if overloads is None:
-        return dispatcher
-    overload = overloads.get(tuple(map(dispatcher.typeof_pyval, arguments)))
-    return dispatcher if overload is None else overload.entry_point
+    return specialisation(dispatcher, arguments) or dispatcher
 
 
 class _PreparedCalls:

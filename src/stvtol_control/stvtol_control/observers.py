@@ -45,11 +45,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stvtol_common.compiled import specialisation
 from stvtol_control.actuator_model import ActuatorModel
 from stvtol_control.gains import (
     ObserverStabilityError,
@@ -135,8 +135,9 @@ class Observer:
         # update; and the kernel's state views with the arrays they view (kernel_arguments).
         self._input_rows = (np.empty((1, 2)), np.empty((1, 2)), np.empty((1, 2)))
         self._kernel_views: tuple[tuple[int, ...], tuple, tuple] = ((), (), ())
-        #: The compiled observer_rows for one run's arguments (_specialisation; None: none
-        #: found, call through the dispatcher), resolved again when the arguments change.
+        #: The compiled observer_rows for one run's arguments (stvtol_common.compiled.
+        #: specialisation; None: none found, call through the dispatcher), resolved again when
+        #: the arguments change.
         self._compiled: Callable[..., None] | None | object = _UNRESOLVED
         self.wait_for_measurement()
 
@@ -280,7 +281,7 @@ class Observer:
         if compiled is _UNRESOLVED or compiled is None:
             observer_rows(*arguments)
             if compiled is _UNRESOLVED:
-                self._compiled = _specialisation(observer_rows, arguments)
+                self._compiled = specialisation(observer_rows, arguments)
         else:
             compiled(*arguments)  # type: ignore[operator]
 
@@ -319,23 +320,6 @@ class Observer:
 
 #: :attr:`Observer._compiled` before it is looked up.
 _UNRESOLVED = object()
-
-
-def _specialisation(dispatcher: Any, arguments: tuple) -> Callable[..., Any] | None:
-    """The compiled function Numba's ``dispatcher`` runs for ``arguments``: the overload of
-    exactly their types (None when there is none, e.g. before the first call).
-
-    Calling it is what the dispatcher does after matching the argument types, minus that
-    matching, which for NamedTuple constants costs several times the kernel's own run (types
-    are resolved in Python, field by field, on every call). It is valid for these very
-    objects: the caller looks it up again whenever one of them is replaced, and the arrays are
-    the observer's own C-contiguous views and rows, whose types do not change."""
-    try:
-        signature = tuple(dispatcher.typeof_pyval(argument) for argument in arguments)
-        overload = dispatcher.overloads.get(signature)
-    except (AttributeError, TypeError, ValueError):
-        return None
-    return None if overload is None else overload.entry_point
 
 
 def _disturbance(total: Array | float, f: Array | float, lag: Array | float) -> Array | float:

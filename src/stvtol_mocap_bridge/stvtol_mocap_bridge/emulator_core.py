@@ -37,7 +37,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_mocap_bridge.arrays import kernel_array, specialisation
+from stvtol_common.compiled import specialisation
+from stvtol_mocap_bridge.arrays import kernel_array
 from stvtol_mocap_bridge.kernels.emulator import (
     NORMALS,
     UNIFORMS,
@@ -141,8 +142,8 @@ class MocapEmulator:
         self._next_outlier = 0
         self.captures = 0
         # One run (B = 1): the true pose's own kernel rows, and the kernels' compiled
-        # specialisations for them (arrays.specialisation; the other arguments are made the
-        # same way on every capture), found on the first capture.
+        # specialisations for them (stvtol_common.compiled.specialisation; the other arguments
+        # are made the same way on every capture), found on the first capture.
         self._rows = (np.empty((1, 3)), np.empty((1, 4)))
         self._compiled: tuple[Callable[..., Any] | None, Callable[..., Any] | None] | None = None
 

@@ -41,7 +41,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_mocap_bridge.arrays import specialisation
+from stvtol_common.compiled import specialisation
 from stvtol_mocap_bridge.batch_estimator import VERDICTS, BatchPoseEstimator
 from stvtol_mocap_bridge.estimator_config import (
     NANOSECONDS_PER_SECOND,
@@ -127,7 +127,8 @@ class MocapPoseEstimator:
         self._batch = BatchPoseEstimator(config or EstimatorConfig(), 1)
         self.last_verdict: Verdict | None = None
         # The kernel's per-sample input rows and verdict, and its compiled specialisation for
-        # them with the settings' constants (arrays.specialisation; keyed by those objects).
+        # them with the settings' constants (stvtol_common.compiled.specialisation; keyed by
+        # those objects).
         self._rows = (np.empty((1, 3)), np.empty((1, 4)), np.empty(1, dtype=np.int64))
         self._compiled: tuple[tuple, Callable[..., None] | None] = ((), None)
 
