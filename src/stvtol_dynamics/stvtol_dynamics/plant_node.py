@@ -473,17 +473,23 @@ class PlantNode(StvtolNode):
     def _publish_tick(self, truth: GroundTruth | None = None) -> None:
         """Publish /clock, ground truth and IMU of the current state, stamped t_k.
 
-        /clock first, so a node on sim time has moved to t_k before data stamped t_k reach it
-        (the wind nodes stamp their status with their clock); then the ground truth, which
-        starts the longest branch of the tick (mocap emulator → bridge → observer)."""
+        All three are computed first and then published back to back: /clock first, so a node
+        on sim time has moved to t_k before data stamped t_k reach it (the wind nodes stamp
+        their status with their clock); then the ground truth, which starts the longest branch
+        of the tick (mocap emulator → bridge → observer); then the IMU sample of t_k, which the
+        flight stack takes while the emulator works on the ground truth (computed after the
+        ground truth's publication, it reached the flight stack with the mocap pose, whose way
+        to the command it then lengthened, docs/performance.md)."""
         tick = self.mailbox.current_tick
         stamp = self.tick_clock.stamp(tick)
-        self.clock_pub.publish(wire.clock(stamp))
         truth = truth or self.simulator.ground_truth()
-        self.odom_pub.publish(self._odom_message(stamp, truth))
         specific_force = self.simulator.specific_force(*self.last_inputs, truth=truth)
         gyro, accel = self.imu.measure(truth.body_rates, specific_force)
-        self.imu_pub.publish(self._imu_message(stamp, gyro, accel))
+        clock, odometry = wire.clock(stamp), self._odom_message(stamp, truth)
+        imu = self._imu_message(stamp, gyro, accel)
+        self.clock_pub.publish(clock)
+        self.odom_pub.publish(odometry)
+        self.imu_pub.publish(imu)
 
     # Per-tick messages are rosbags objects (stvtol_common.wire): the publishers send their CDR.
     def _odom_message(self, stamp: object, truth: GroundTruth) -> object:
