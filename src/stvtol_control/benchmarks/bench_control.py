@@ -61,6 +61,7 @@ def main() -> None:
         six = ControllerInputs(
             setpoint=zeros, position=zeros, velocity=zeros,
             pitch=np.full(batch, model.trim.pitch), pitch_rate=np.zeros(batch),
+            estimate=np.broadcast_to(np.r_[model.hover_x1, 0.0, 0.0], batch + (4,)),
             quaternion=np.broadcast_to([0.0, np.sin(0.76), 0.0, np.cos(0.76)], batch + (4,)),
             body_rates=np.zeros(batch + (3,)))
         cost = per_call_us(lambda c=controller, i=six: c.step(i), args.repeats)

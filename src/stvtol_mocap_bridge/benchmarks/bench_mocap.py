@@ -81,8 +81,8 @@ def bench_estimator(samples: int) -> float:
 def bench_nodes(samples: int) -> dict[str, float]:
     """Seconds per tick of the bridge's callbacks (``/clock``, then the pose, as in lockstep;
     from the fields its decoders read, its odometry encoded by its preallocated image) and of
-    the emulator's ground-truth callback (no encoding), each with its publisher replaced by a
-    list (no DDS); and of the encoding of what the emulator published (``wire.encode``)."""
+    the emulator's ground-truth callback (from the fields its decoder reads, its pose encoded
+    by its preallocated image), each with its publisher replaced by a list (no DDS)."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
     from rclpy.parameter import Parameter
@@ -90,11 +90,10 @@ def bench_nodes(samples: int) -> dict[str, float]:
     from stvtol_mocap_bridge.bridge_node import MocapBridgeNode
     from stvtol_mocap_bridge.emulator_node import MocapEmulatorNode
 
-    odom_decode = wire.decoder("nav_msgs/msg/Odometry")
     poses = [(stamp, wire.pose_stamped_fields(wire.encode(wire.pose_stamped(
               nanoseconds_to_stamp(stamp), "world", position, quaternion))))
              for stamp, position, quaternion in mocap_stream(samples)]
-    truths = [odom_decode(wire.encode(wire.odometry(
+    truths = [wire.odometry_fields(wire.encode(wire.odometry(
         nanoseconds_to_stamp(k * PERIOD_NS), "map_ned", "base_link_frd", *hover_truth(k),
         np.zeros(3), np.zeros(3)))) for k in range(samples)]
     encoded: list[Any] = []
@@ -111,10 +110,8 @@ def bench_nodes(samples: int) -> dict[str, float]:
 
         figures = {"bridge _on_clock + _on_pose (with its encoding)": per_call(bridge_tick,
                                                                                poses)}
-        encoded.clear()
-        figures["mocap_emulator _on_ground_truth (no encode)"] = per_call(
+        figures["mocap_emulator _on_ground_truth (with its encoding)"] = per_call(
             emulator._on_ground_truth, truths)
-        figures["  wire.encode of the pose"] = per_call(wire.encode, encoded)
         bridge.destroy_node()
         emulator.destroy_node()
     finally:
