@@ -53,8 +53,9 @@ def realtime_scheduling_refused() -> str | None:
 
 
 #: Real-time mode on a machine with two cores or more: the processes of the capture chain
-#: (mocap emulator → flight stack, which never need the CPU at once) get the last core; the
-#: rest of the world's processes the others. The plant's step then never delays the chain.
+#: (mocap emulator → flight stack, whose work in a tick comes one after the other) get the
+#: last core; the rest of the world's processes the others. The plant's step then never delays
+#: the chain; other work on the machine should stay off that core too (docs/design.md §4).
 CAPTURE_CHAIN = ("mocap_emulator", FLIGHT_STACK_PROCESS)
 
 
