@@ -54,14 +54,15 @@ def realtime_scheduling_refused() -> str | None:
 
 #: Real-time mode on a machine with two cores or more: the processes of the capture chain
 #: (mocap emulator → flight stack, whose work in a tick comes one after the other) get the
-#: last core; the rest of the world's processes the others. The plant's step then never delays
-#: the chain; other work on the machine should stay off that core too (docs/design.md §4).
+#: last core; every other process of the run — the rest of the world, the recorder, a live
+#: view — the others. The plant's step and the run's own other work then never delay the
+#: chain; other work on the machine should stay off that core too (docs/design.md §4).
 CAPTURE_CHAIN = ("mocap_emulator", FLIGHT_STACK_PROCESS)
 
 
 def realtime_cpus(name: str) -> set[int] | None:
-    """The CPUs a real-time process is pinned to (None: not pinned; one core: no pinning)."""
+    """The CPUs real-time process ``name`` is pinned to (None: not pinned — one core)."""
     cpus = sorted(os.sched_getaffinity(0))
-    if len(cpus) < 2 or name not in REALTIME_NICE:
+    if len(cpus) < 2:
         return None
     return {cpus[-1]} if name in CAPTURE_CHAIN else set(cpus[:-1])

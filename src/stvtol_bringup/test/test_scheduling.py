@@ -6,13 +6,14 @@ from stvtol_bringup import launch, scheduling
 from stvtol_bringup.scenario import load_scenario, plan_run
 
 
-def test_the_capture_chain_gets_the_last_core_and_the_rest_of_the_world_the_others(
+def test_the_capture_chain_gets_the_last_core_and_every_other_process_the_others(
         monkeypatch):
     monkeypatch.setattr(scheduling.os, "sched_getaffinity", lambda pid: {0, 1, 2})
     assert scheduling.realtime_cpus("flight_stack") == {2}
     assert scheduling.realtime_cpus("mocap_emulator") == {2}
     assert scheduling.realtime_cpus("plant") == scheduling.realtime_cpus("fawg") == {0, 1}
-    assert scheduling.realtime_cpus("recorder") is None  # not favoured: not pinned either
+    # The run's own other work (not favoured) stays off the chain's core too.
+    assert scheduling.realtime_cpus("recorder") == scheduling.realtime_cpus("foxglove") == {0, 1}
     monkeypatch.setattr(scheduling.os, "sched_getaffinity", lambda pid: {0})
     assert scheduling.realtime_cpus("flight_stack") is None  # one core: nothing to pin
 
