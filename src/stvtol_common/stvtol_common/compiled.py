@@ -113,6 +113,37 @@ def specialisation(dispatcher: Any, arguments: tuple) -> Callable[..., Any] | No
     return None if overload is None else overload.entry_point
 
 
+class Specialised:
+    """The kernel ``dispatcher`` called through the compiled specialisation of the arguments
+    it is first given (:func:`specialisation`): through the dispatcher on that first call, and
+    for good where no specialisation is found. For a caller that passes arguments of the same
+    types on every call (its own C arrays and constants); :meth:`forget` when one of them is
+    replaced, and the next call looks the specialisation up again."""
+
+    __slots__ = ("dispatcher", "_entry")
+
+    def __init__(self, dispatcher: Any) -> None:
+        self.dispatcher = dispatcher
+        self._entry: Callable[..., Any] | None = None
+
+    def __call__(self, *arguments: Any) -> Any:
+        entry = self._entry
+        if entry is not None:
+            return entry(*arguments)
+        result = self.dispatcher(*arguments)  # compiles or loads the specialisation
+        self._entry = specialisation(self.dispatcher, arguments) or self.dispatcher
+        return result
+
+    @property
+    def specialised(self) -> bool:
+        """True once calls go to a specialisation, not through the dispatcher."""
+        return self._entry is not None and self._entry is not self.dispatcher
+
+    def forget(self) -> None:
+        """Look the specialisation up again on the next call (an argument was replaced)."""
+        self._entry = None
+
+
 def warm(modules: Sequence[str] = KERNEL_MODULES) -> list[tuple[str, float]]:
     """Import each module and call its ``warm()``; returns (module, seconds) per module.
 

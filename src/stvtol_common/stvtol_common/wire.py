@@ -127,10 +127,10 @@ def _floats(values: ArrayLike | None, size: int) -> np.ndarray:
     return np.asarray(values, dtype=np.float64).reshape(size)
 
 
-def _components(values: ArrayLike) -> Any:
-    """``values`` as Python floats: an array through one ``tolist()`` (a ``float()`` per
-    numpy element costs more), a sequence element by element."""
-    return values.tolist() if isinstance(values, np.ndarray) else (float(v) for v in values)
+def _components(values: ArrayLike) -> list[float]:
+    """``values`` as a list of Python floats: an array through one ``tolist()`` (a ``float()``
+    per numpy element costs more), a sequence element by element."""
+    return values.tolist() if isinstance(values, np.ndarray) else list(map(float, values))
 
 
 def _vector3(values: ArrayLike) -> Any:
@@ -389,19 +389,6 @@ clock_fields = _fields_decoder(
 joint_state_fields = _fields_decoder("sensor_msgs/msg/JointState", _read_joint_state)
 
 
-def _values(values: ArrayLike) -> list[float]:
-    """``values`` as a list of Python floats (an array through one ``tolist()``)."""
-    return values.tolist() if isinstance(values, np.ndarray) else list(map(float, values))
-
-
-def _run(values: ArrayLike | None, size: int) -> list[float]:
-    """``values`` (any shape of ``size`` elements; None: zeros) as ``size`` Python floats, the
-    float64 of each element."""
-    if values is None:
-        return [0.0] * size
-    return np.asarray(values, dtype=np.float64).reshape(size).tolist()
-
-
 class _Packer:
     """The little-endian CDR of one message in one ``struct`` call: its encapsulation header,
     the stamp, the constant bytes up to a run of ``count`` float64 at payload offset ``start``
@@ -464,13 +451,10 @@ class OdometryEncoder:
                twist_covariance: ArrayLike | None = None) -> bytes:
         """The CDR: position [m], orientation (x, y, z, w), linear [m/s], angular [rad/s];
         6×6 row-major covariances (default zero)."""
-        pose = self.pose
-        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
         return b"".join((
-            pose.struct.pack(pose.head, sec, nanosec, pose.middle,
-                             *_values(position), *_values(quaternion), pose.tail),
+            self.pose.pack(stamp_ns, _components(position) + _components(quaternion)),
             _COVARIANCE_ZEROS if pose_covariance is None else _covariance(pose_covariance),
-            self.twist.pack(*_values(linear), *_values(angular)),
+            self.twist.pack(*_components(linear), *_components(angular)),
             _COVARIANCE_ZEROS if twist_covariance is None else _covariance(twist_covariance)))
 
 
@@ -497,7 +481,7 @@ class AccelStampedEncoder:
 
     def encode(self, stamp_ns: int, linear: ArrayLike, angular: ArrayLike) -> bytes:
         """The CDR: linear [m/s²] and angular [rad/s²] acceleration."""
-        return self.packer.pack(stamp_ns, _values(linear) + _values(angular))
+        return self.packer.pack(stamp_ns, _components(linear) + _components(angular))
 
 
 class PoseStampedEncoder:
@@ -512,7 +496,7 @@ class PoseStampedEncoder:
 
     def encode(self, stamp_ns: int, position: ArrayLike, quaternion: ArrayLike) -> bytes:
         """The CDR: position [m], orientation (x, y, z, w)."""
-        return self.packer.pack(stamp_ns, _values(position) + _values(quaternion))
+        return self.packer.pack(stamp_ns, _components(position) + _components(quaternion))
 
 
 class JointStateEncoder:
@@ -533,4 +517,4 @@ class JointStateEncoder:
 
     def encode(self, stamp_ns: int, positions: ArrayLike) -> bytes:
         """The CDR: one position per joint, in the names' order."""
-        return self.packer.pack(stamp_ns, _values(positions))
+        return self.packer.pack(stamp_ns, _components(positions))

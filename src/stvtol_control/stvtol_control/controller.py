@@ -23,15 +23,13 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from operator import is_
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_common.compiled import specialisation
+from stvtol_common.compiled import Specialised
 from stvtol_control.actuator_model import ActuatorModel
 from stvtol_control.allocation import ActuatorLimits
 from stvtol_control.esmc import ESMC, EsmcGains
@@ -384,10 +382,7 @@ class FlightController:
         check = run.check
         arguments = (*run.law_head, flag, *run.law_middle, int(pitch_command is not None),
                      theta_d, u_lon, sliding, reference, check)
-        if run.law is None:
-            run.law = _compiled(controller_law_rows, arguments)
-        else:
-            run.law(*arguments)
+        run.law(*arguments)
         if esmc:
             self.esmc.check(check)
         has_lateral = inputs.quaternion is not None and inputs.body_rates is not None
@@ -403,10 +398,7 @@ class FlightController:
         arguments = (*run.finish_head, flag, int(has_lateral), int(has_position),
                      *run.finish_middle, u_lon, run.actuators, command, run.previous_input,
                      run.flags, lateral_reference)
-        if run.finish is None:
-            run.finish = _compiled(controller_finish_rows, arguments)
-        else:
-            run.finish(*arguments)
+        run.finish(*arguments)
         command = command.reshape(shape + (4,))
         self.last_command = command
         cut = (run.flags != 0.0).reshape(shape + (4,))
@@ -421,16 +413,6 @@ class FlightController:
 #: input is not given (what the kernels received as that input's default).
 _ESTIMATE, _DISTURBANCE, _QUATERNION, _BODY_RATES, _LATERAL_POSITION, _LATERAL_SETPOINT = range(6)
 _DEFAULTS = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
-
-
-def _compiled(dispatcher: Any, arguments: tuple) -> Callable[..., None]:
-    """Call the kernel ``dispatcher`` with ``arguments`` (which compiles or loads its
-    specialisation for their types) and return that specialisation's entry point, which later
-    calls with arguments of the same types reach without the dispatcher typing each one (the
-    parameter namedtuples are typed in Python, per call); the dispatcher itself when it has
-    no specialisation of exactly these types."""
-    dispatcher(*arguments)
-    return specialisation(dispatcher, arguments) or dispatcher
 
 
 class _PreparedCalls:
@@ -469,9 +451,10 @@ class _PreparedCalls:
         self.finish_middle = (self.optional[_QUATERNION], self.optional[_BODY_RATES],
                               self.optional[_LATERAL_POSITION], self.optional[_LATERAL_SETPOINT],
                               *finish_states)
-        #: The kernels' entry points, resolved at their first call (:func:`_compiled`).
-        self.law: Callable[..., None] | None = None
-        self.finish: Callable[..., None] | None = None
+        #: Both kernels, through the specialisation of these arguments' types (the parameter
+        #: namedtuples are typed in Python on every call through the dispatcher).
+        self.law = Specialised(controller_law_rows)
+        self.finish = Specialised(controller_finish_rows)
 
     def fill(self, index: int, value: ArrayLike | None) -> None:
         """Optional input ``index`` ← ``value`` (broadcast to the batch), or its default when

@@ -43,13 +43,12 @@ whenever Δt changes (:mod:`stvtol_control.gains`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_common.compiled import specialisation
+from stvtol_common.compiled import Specialised
 from stvtol_control.actuator_model import ActuatorModel
 from stvtol_control.gains import (
     ObserverStabilityError,
@@ -135,10 +134,9 @@ class Observer:
         # update; and the kernel's state views with the arrays they view (kernel_arguments).
         self._input_rows = (np.empty((1, 2)), np.empty((1, 2)), np.empty((1, 2)))
         self._kernel_views: tuple[tuple[int, ...], tuple, tuple] = ((), (), ())
-        #: The compiled observer_rows for one run's arguments (stvtol_common.compiled.
-        #: specialisation; None: none found, call through the dispatcher), resolved again when
-        #: the arguments change.
-        self._compiled: Callable[..., None] | None | object = _UNRESOLVED
+        #: observer_rows for one run's arguments, through their specialisation (looked up
+        #: again when the arguments change, kernel_arguments).
+        self._kernel = Specialised(observer_rows)
         self.wait_for_measurement()
 
     @property
@@ -276,14 +274,7 @@ class Observer:
         y_rows[0] = y
         u_rows[0] = u
         rate_rows[0] = 0.0 if rates is None else rates
-        arguments = (*prefix, float(dt), y_rows, u_rows, rate_rows, *states)
-        compiled = self._compiled
-        if compiled is _UNRESOLVED or compiled is None:
-            observer_rows(*arguments)
-            if compiled is _UNRESOLVED:
-                self._compiled = specialisation(observer_rows, arguments)
-        else:
-            compiled(*arguments)  # type: ignore[operator]
+        self._kernel(*prefix, float(dt), y_rows, u_rows, rate_rows, *states)
 
     def run_values(self) -> tuple[list[float], list[float], list[float]]:
         """A single run's (batch shape ()) :attr:`estimate` [θ̂, ẑ, q̂, ŵ], :attr:`disturbance`
@@ -314,12 +305,8 @@ class Observer:
                      started.reshape(-1, 1), actuators.reshape(-1, 2), lag.reshape(-1, 2),
                      last_error.reshape(-1, 2))
             self._kernel_views = (ids, prefix, views)
-            self._compiled = _UNRESOLVED
+            self._kernel.forget()
         return prefix, views
-
-
-#: :attr:`Observer._compiled` before it is looked up.
-_UNRESOLVED = object()
 
 
 def _disturbance(total: Array | float, f: Array | float, lag: Array | float) -> Array | float:

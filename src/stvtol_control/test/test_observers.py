@@ -104,4 +104,4 @@ def test_step_and_run_values_are_update_for_one_run_also_after_replaced_state(mo
         estimate, disturbance, horizontal = fast.run_values()
         assert estimate == x[0].tolist() and disturbance == d[0].tolist()
         assert horizontal == plain.horizontal[0].tolist()
-    assert fast._compiled is not None  # the run went through the specialisation
+    assert fast._kernel.specialised  # the run went through the specialisation

@@ -30,14 +30,13 @@ Python bookkeeping here.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_common.compiled import specialisation
+from stvtol_common.compiled import Specialised
 from stvtol_mocap_bridge.arrays import kernel_array
 from stvtol_mocap_bridge.kernels.emulator import (
     NORMALS,
@@ -141,11 +140,11 @@ class MocapEmulator:
         self._pending: deque[MocapSample] = deque()
         self._next_outlier = 0
         self.captures = 0
-        # One run (B = 1): the true pose's own kernel rows, and the kernels' compiled
-        # specialisations for them (stvtol_common.compiled.specialisation; the other arguments
-        # are made the same way on every capture), found on the first capture.
+        # One run (B = 1): the true pose's own kernel rows, and the kernels through the
+        # specialisations of their arguments (the others are made the same way on every
+        # capture), found on the first capture.
         self._rows = (np.empty((1, 3)), np.empty((1, 4)))
-        self._compiled: tuple[Callable[..., Any] | None, Callable[..., Any] | None] | None = None
+        self._one_run_kernels = (Specialised(valid_attitudes), Specialised(capture_rows))
 
     @property
     def batch_size(self) -> int:
@@ -230,7 +229,7 @@ class MocapEmulator:
             position, quaternion = self._rows
             position[...] = np.asarray(position_ned, dtype=np.float64)
             quaternion[...] = np.asarray(quaternion_frd_ned, dtype=np.float64)
-            check, capture = self._compiled or (valid_attitudes, capture_rows)
+            check, capture = self._one_run_kernels
         else:
             position = kernel_array(position_ned, (batch, 3))
             quaternion = kernel_array(quaternion_frd_ned, (batch, 4))
@@ -244,14 +243,9 @@ class MocapEmulator:
         out_quaternion = np.empty((batch, 4))
         delivered = np.empty(batch, dtype=np.bool_)
         outlier = np.empty(batch, dtype=np.bool_)
-        arguments = (self._constants, self._world_inverse, self._backward, position, quaternion,
-                     normals, uniforms, scheduled_drop, scheduled_outlier, out_position,
-                     out_quaternion, delivered, outlier)
-        capture(*arguments)
-        if batch == 1 and self._compiled is None:
-            found = (specialisation(valid_attitudes, (quaternion,)),
-                     specialisation(capture_rows, arguments))
-            self._compiled = (found[0] or valid_attitudes, found[1] or capture_rows)
+        capture(self._constants, self._world_inverse, self._backward, position, quaternion,
+                normals, uniforms, scheduled_drop, scheduled_outlier, out_position,
+                out_quaternion, delivered, outlier)
         return MocapSample(
             capture_tick=int(tick), stamp_ns=int(stamp_ns), position=out_position,
             quaternion_xyzw=out_quaternion, delivered=delivered, outlier=outlier,

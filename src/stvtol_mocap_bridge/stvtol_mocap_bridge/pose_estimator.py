@@ -35,13 +35,12 @@ verdicts, counters and estimate in Python objects for the node.
 from __future__ import annotations
 
 import operator
-from collections.abc import Callable
 from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stvtol_common.compiled import specialisation
+from stvtol_common.compiled import Specialised
 from stvtol_mocap_bridge.batch_estimator import VERDICTS, BatchPoseEstimator
 from stvtol_mocap_bridge.estimator_config import (
     NANOSECONDS_PER_SECOND,
@@ -126,11 +125,12 @@ class MocapPoseEstimator:
     def __init__(self, config: EstimatorConfig | None = None) -> None:
         self._batch = BatchPoseEstimator(config or EstimatorConfig(), 1)
         self.last_verdict: Verdict | None = None
-        # The kernel's per-sample input rows and verdict, and its compiled specialisation for
-        # them with the settings' constants (stvtol_common.compiled.specialisation; keyed by
-        # those objects).
+        # The kernel's per-sample input rows and verdict; the kernel through the
+        # specialisation of its arguments, looked up again when the settings' objects among
+        # them are replaced (``_kernel_objects``: those of the last lookup).
         self._rows = (np.empty((1, 3)), np.empty((1, 4)), np.empty(1, dtype=np.int64))
-        self._compiled: tuple[tuple, Callable[..., None] | None] = ((), None)
+        self._kernel = Specialised(kernel.update_rows)
+        self._kernel_objects: tuple = ()
 
     @property
     def config(self) -> EstimatorConfig:
@@ -174,14 +174,14 @@ class MocapPoseEstimator:
                      quaternions, batch._all_present, batch.flags, batch.state, batch.counters,
                      verdicts)
         objects = arguments[:3] + arguments[6:10]  # the others are this estimator's own
-        known, compiled = self._compiled
-        same = len(known) == len(objects) and all(map(operator.is_, known, objects))
-        if same and compiled is not None and _INT64_MIN <= arguments[3] <= _INT64_MAX:
-            compiled(*arguments)
-        else:
+        known = self._kernel_objects
+        if not (len(known) == len(objects) and all(map(operator.is_, known, objects))):
+            self._kernel_objects = objects
+            self._kernel.forget()
+        if _INT64_MIN <= arguments[3] <= _INT64_MAX:
+            self._kernel(*arguments)
+        else:  # a stamp the int64 specialisation cannot take: the dispatcher types it
             kernel.update_rows(*arguments)
-            if not same:
-                self._compiled = (objects, specialisation(kernel.update_rows, arguments))
         verdict = VERDICTS[int(verdicts[0])]
         self.last_verdict = verdict
         return verdict

@@ -270,4 +270,4 @@ def test_step_and_odometry_values_are_the_estimate_also_after_a_settings_change(
             assert values[5].tolist() == estimate.twist_covariance.ravel().tolist()
     np.testing.assert_array_equal(fast._batch.state, batch.state)
     assert fast.counters == plain.counters and fast.counters.jump > 0
-    assert fast._compiled[1] is not None
+    assert fast._kernel.specialised
