@@ -303,6 +303,33 @@ def test_emulator_skips_bad_ground_truth(ros_context):
         destroy(emulator, plant.node)
 
 
+def test_emulator_drops_and_counts_an_undecodable_ground_truth_and_takes_the_next(
+        ros_context):
+    from stvtol_common import wire
+
+    emulator = MocapEmulatorNode(context=ros_context, parameter_overrides=overrides({}))
+    published: list[bytes] = []
+    emulator._pose_pub.publish = published.append  # no DDS: the callback's output
+    (truth,) = [s for s in emulator.subscriptions
+                if s.topic_name == "/stvtol/ground_truth/odom"]
+
+    def ground_truth(tick: int) -> bytes:
+        return wire.encode(wire.odometry(CLOCK.stamp(tick), MAP_NED, BASE_LINK_FRD,
+                                         (0.0, 0.0, -1.0), (0.0, 0.0, 0.0, 1.0), np.zeros(3),
+                                         np.zeros(3)))
+
+    try:
+        truth.callback(ground_truth(0))
+        truth.callback(ground_truth(1)[:60])  # truncated inside the pose
+        truth.callback(ground_truth(2))
+        assert emulator.undecodable_messages == {"/stvtol/ground_truth/odom": 1}
+        assert emulator.skipped_ground_truth == 0
+        assert [wire.pose_stamped_fields(data)[0] for data in published] == [
+            0, 2 * CLOCK.period_ns]  # latency 0 in these parameters: each capture at once
+    finally:
+        destroy(emulator)
+
+
 @pytest.mark.parametrize(
     ("node_class", "values", "message"),
     [
