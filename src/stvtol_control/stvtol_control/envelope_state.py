@@ -33,6 +33,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from stvtol_common.compiled import Specialised
+
 Array = NDArray[np.float64]
 
 #: One step of a path: ("attr", name) or ("item", key).
@@ -61,8 +63,9 @@ class Slot:
         return "".join(parts).lstrip(".")
 
 
-_SKIP_TYPES = (ModuleType, FunctionType, MethodType, type, np.random.Generator, str, bytes,
-               int, float, complex, bool, type(None))
+#: Not state: code (a kernel called through its specialisation among it), a generator, scalars.
+_SKIP_TYPES = (ModuleType, FunctionType, MethodType, type, Specialised, np.random.Generator, str,
+               bytes, int, float, complex, bool, type(None))
 
 
 def _children(obj: Any) -> Iterator[tuple[Step, Any]]:
